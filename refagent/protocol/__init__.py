@@ -1,0 +1,1 @@
+"""Protocol core: sans-IO."""

@@ -1,0 +1,29 @@
+"""The installed distribution carries every package and the spec files."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import groundspec
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_package_directory_is_listed_in_pyproject() -> None:
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    listed = set(config["tool"]["setuptools"]["packages"])
+    mapping = config["tool"]["setuptools"]["package-dir"]
+    found = set()
+    for name, directory in mapping.items():
+        base = ROOT / directory
+        for init in base.rglob("__init__.py"):
+            rel = init.parent.relative_to(base)
+            found.add(".".join((name, *rel.parts)) if rel.parts else name)
+    assert found == listed, f"missing {found - listed}, extra {listed - found}"
+
+
+def test_spec_files_load_from_package() -> None:
+    assert groundspec.message_schema()["$id"] == "urn:groundcomm:spec:messages:1"
+    assert groundspec.port_schema()["$id"] == "urn:groundcomm:spec:port:1"
+    assert groundspec.parameters()["epsilon"] == 0.5
