@@ -1,1 +1,110 @@
-"""Protocol core: sans-IO."""
+"""The protocol core: sans-IO implementations of label-at-meeting, the location
+exchanger and goal references, over one knowledge base (spec/protocol.md)."""
+
+from .conversation import Conversation, MotionRequest
+from .core import CoreOutput, ProtocolCore
+from .events import (
+    ConversationEnded,
+    Discarded,
+    Event,
+    GoalHeard,
+    Grounded,
+    Resolved,
+    Sent,
+    TransitionTaken,
+    VerdictApplied,
+    Violation,
+)
+from .exchanger import EXCHANGER, Demonstration
+from .machine import LocalProtocolError, Machine, ProtocolError, RemoteProtocolError, Transition
+from .meeting import MEETING, Meeting
+from .messages import (
+    DemoDecline,
+    DemoLoc,
+    Goal,
+    GoalReference,
+    IndexicalRef,
+    LabelMeetingAccept,
+    LabelMeetingDecline,
+    LabelMeetingLocName,
+    LabelMeetingStart,
+    LocForget,
+    LocLabelled,
+    LocOverride,
+    Message,
+    MessageError,
+    SymbolicRef,
+    ThisIsLoc,
+    WillFollow,
+    parse_message,
+)
+from .params import ParameterError, ProtocolParams
+from .references import (
+    choose_reference,
+    decode_reference,
+    decode_symbolic,
+    encode_symbolic,
+    indexical_reference,
+    symbolic_reference,
+)
+from .resolution import Resolution, apply_verdict, classify, resolve_demonstration
+from .store import Grounding, GroundingStore, StoreError
+
+__all__ = [
+    "EXCHANGER",
+    "MEETING",
+    "Conversation",
+    "ConversationEnded",
+    "CoreOutput",
+    "DemoDecline",
+    "DemoLoc",
+    "Demonstration",
+    "Discarded",
+    "Event",
+    "Goal",
+    "GoalHeard",
+    "GoalReference",
+    "Grounded",
+    "Grounding",
+    "GroundingStore",
+    "IndexicalRef",
+    "LabelMeetingAccept",
+    "LabelMeetingDecline",
+    "LabelMeetingLocName",
+    "LabelMeetingStart",
+    "LocForget",
+    "LocLabelled",
+    "LocOverride",
+    "LocalProtocolError",
+    "Machine",
+    "Meeting",
+    "Message",
+    "MessageError",
+    "MotionRequest",
+    "ParameterError",
+    "ProtocolCore",
+    "ProtocolError",
+    "ProtocolParams",
+    "RemoteProtocolError",
+    "Resolution",
+    "Resolved",
+    "Sent",
+    "StoreError",
+    "SymbolicRef",
+    "ThisIsLoc",
+    "Transition",
+    "TransitionTaken",
+    "VerdictApplied",
+    "Violation",
+    "WillFollow",
+    "apply_verdict",
+    "choose_reference",
+    "classify",
+    "decode_reference",
+    "decode_symbolic",
+    "encode_symbolic",
+    "indexical_reference",
+    "parse_message",
+    "resolve_demonstration",
+    "symbolic_reference",
+]

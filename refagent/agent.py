@@ -1,0 +1,196 @@
+"""`ProtocolAgent`: the protocol core behind the agent port, with the trigger rules.
+
+This is the reference agent at protocol level: it perceives peers and markers, opens
+meetings and demonstrations by LM-1, LX-1 and AG-14, answers everything the protocols
+ask, broadcasts the goal when it sees it (GR-1) and asks the host for intent-level
+motion (stop, goto, follow, resume). It is what the conformance suite drives, in
+process or over stdio (`python -m refagent.stdio`). The robot brain drives the same
+core with its own behaviours.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .protocol import (
+    GroundingStore,
+    LocLabelled,
+    LocOverride,
+    ProtocolCore,
+    ProtocolParams,
+    VerdictApplied,
+)
+from .protocol.exchanger import choose_demonstrated
+
+__all__ = ["AgentConfigError", "ProtocolAgent", "make_protocol_agent"]
+
+STRATEGIES = ("none", "label_at_meeting")
+REFERENCES = ("indexical", "symbolic")
+_CONFIG_KEYS = {"strategy", "reference", "protocol", "autonomous"}
+
+
+class AgentConfigError(ValueError):
+    """The agent's parameter object is wrong; the message names the key."""
+
+
+class ProtocolAgent:
+    """A protocol-level agent implementing the agent port (spec/port.md).
+
+    params:
+      strategy    "label_at_meeting" (default) opens meetings by LM-1; "none" never does
+      reference   "indexical" (default) or "symbolic": how it broadcasts the goal
+      protocol    overrides of spec/parameters.yaml, by name
+      autonomous  True (default): open conversations by the triggers; False: only when
+                  the `initiate` hook asks
+    """
+
+    name = "refagent.ProtocolAgent"
+
+    def __init__(
+        self, agent_id: int, rng: np.random.Generator, params: Mapping[str, Any] | None = None
+    ) -> None:
+        params = dict(params or {})
+        unknown = set(params) - _CONFIG_KEYS
+        if unknown:
+            raise AgentConfigError(f"unknown agent parameter(s): {sorted(unknown)}")
+        self.strategy = params.get("strategy", "label_at_meeting")
+        if self.strategy not in STRATEGIES:
+            raise AgentConfigError(f"strategy must be one of {STRATEGIES}, got {self.strategy!r}")
+        self.reference = params.get("reference", "indexical")
+        if self.reference not in REFERENCES:
+            raise AgentConfigError(f"reference must be one of {REFERENCES}, got {self.reference!r}")
+        self.autonomous = bool(params.get("autonomous", True))
+        overrides = params.get("protocol", {})
+        if not isinstance(overrides, Mapping):
+            raise AgentConfigError("protocol must be an object of parameter overrides")
+        try:
+            protocol_params = ProtocolParams.from_mapping(overrides)
+        except ValueError as exc:
+            raise AgentConfigError(f"protocol: {exc}") from None
+        self.agent_id = agent_id
+        self.core = ProtocolCore(agent_id, rng, protocol_params)
+        self.goal_broadcast = False
+        self._pending: tuple[str, int] | None = None  # from the initiate hook
+        self._shown: set[tuple[int, int]] = set()  # (peer, label) demonstrated (LX-1)
+        self.events: list[object] = []  # every core event, for traces and metrics
+
+    @property
+    def store(self) -> GroundingStore:
+        return self.core.store
+
+    # ---- the port ------------------------------------------------------------
+    def step(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        """One control step (PORT-2)."""
+        now = float(obs["t"])
+        pose = obs["pose"]
+        peers = {int(p["id"]): (float(p["x"]), float(p["y"])) for p in obs["peers"]}
+        core = self.core
+        core.observe(now, (pose["x"], pose["y"], pose["theta"]), peers)
+        if obs["motion"]["status"] == "arrived":
+            core.motion_arrived(now)
+        for item in obs["messages"]:
+            core.receive(item, now)
+        core.handle_timers(now)
+        self._see_goal(obs["markers"], now)
+        if core.conversation is None:
+            self._maybe_open(peers, now)
+        out = core.take_output()
+        self.events.extend(out.events)
+        for event in out.events:
+            if isinstance(event, VerdictApplied) and isinstance(
+                event.verdict, LocLabelled | LocOverride
+            ):
+                self._shown.add((event.peer, event.shown_label))
+        return {
+            "messages": [m.to_json() for m in out.messages],
+            "motion": None if out.motion is None else out.motion.to_json(),
+        }
+
+    def hook(self, request: Mapping[str, Any]) -> dict[str, Any]:
+        """A test hook (PORT-11). Raises ValueError for a request it cannot honour."""
+        name = request.get("hook")
+        if name == "list_groundings":
+            return {"groundings": [g.to_json() for g in self.store]}
+        if name == "create_grounding":
+            x, y = _number(request, "x"), _number(request, "y")
+            if "label" in request:
+                label = request["label"]
+                if label in self.store:
+                    raise ValueError(f"label {label} is already grounded")
+                grounding = self.store.insert(label, x, y, int(request.get("refcount", 1)))
+            else:
+                grounding, _ = self.store.make(x, y, self.core.rng)
+                if "refcount" in request:
+                    grounding = self.store.set_count(grounding.label, int(request["refcount"]))
+            return {"grounding": grounding.to_json()}
+        if name == "initiate":
+            protocol, peer = request.get("protocol"), request.get("peer")
+            if protocol not in ("label_at_meeting", "location_exchanger"):
+                raise ValueError(f"initiate: unknown protocol {protocol!r}")
+            if not isinstance(peer, int):
+                raise ValueError("initiate: peer must be an agent id")
+            accepted = self.core.may_initiate(protocol) and (
+                protocol == "label_at_meeting" or choose_demonstrated(self.core) is not None
+            )
+            if accepted:
+                self._pending = (protocol, peer)
+            return {"accepted": accepted}
+        raise ValueError(f"unknown hook {name!r}")
+
+    # ---- decisions -------------------------------------------------------------
+    def _see_goal(self, markers: list[Mapping[str, Any]], now: float) -> None:
+        if self.goal_broadcast:
+            return
+        for marker in markers:
+            if marker["kind"] == "goal":
+                self.core.broadcast_goal((marker["x"], marker["y"]), self.reference, now)
+                self.goal_broadcast = True
+                return
+
+    def _maybe_open(self, peers: Mapping[int, tuple[float, float]], now: float) -> None:
+        core = self.core
+        if self._pending is not None:
+            protocol, peer = self._pending
+            self._pending = None
+            if core.may_initiate(protocol) and peer in peers:
+                if protocol == "label_at_meeting":
+                    core.invite(peer, now)
+                elif choose_demonstrated(core) is not None:
+                    core.offer(peer, now)
+            return
+        if not self.autonomous:
+            return
+        x, y = core.position()
+        by_distance = sorted((math.hypot(px - x, py - y), pid) for pid, (px, py) in peers.items())
+        shown = choose_demonstrated(core)
+        if shown is not None and core.may_initiate("location_exchanger"):
+            for distance, pid in by_distance:  # AG-14: nearest first, then smaller id
+                if distance <= core.params.demo_range and (pid, shown.label) not in self._shown:
+                    core.offer(pid, now)  # LX-1
+                    return
+        if self.strategy == "label_at_meeting" and core.may_initiate("label_at_meeting"):
+            for distance, pid in by_distance:
+                if distance > core.params.meeting_range:
+                    break
+                px, py = peers[pid]
+                if core.store.at((x + px) / 2, (y + py) / 2) is None:  # LM-1
+                    core.invite(pid, now)
+                    return
+
+
+def _number(request: Mapping[str, Any], key: str) -> float:
+    value = request.get(key)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"{key} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def make_protocol_agent(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> ProtocolAgent:
+    """The in-process factory of the agent port (PORT-10)."""
+    return ProtocolAgent(agent_id, rng, params)

@@ -1,0 +1,79 @@
+"""Run the reference protocol agent over NDJSON on stdin/stdout (spec/port.md, stdio
+binding): `python -m refagent.stdio`.
+
+One JSON object per line in, exactly one per line out. Diagnostics go to stderr.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import traceback
+from collections.abc import Mapping
+from typing import IO, Any
+
+import numpy as np
+
+from .agent import ProtocolAgent
+
+__all__ = ["main", "serve"]
+
+PORT_VERSION = 1
+
+
+def _answer(out: IO[str], frame: Mapping[str, Any]) -> None:
+    out.write(json.dumps(frame, separators=(",", ":")) + "\n")
+    out.flush()
+
+
+def serve(inp: IO[str], out: IO[str], err: IO[str]) -> int:
+    """Serve one agent session; returns the process exit status."""
+    agent: ProtocolAgent | None = None
+    for line in inp:
+        if not line.strip():
+            continue
+        try:
+            frame = json.loads(line)
+            if not isinstance(frame, dict):
+                raise ValueError("a frame must be a JSON object")
+            kind = frame.get("port")
+            if kind == "shutdown":
+                return 0
+            if kind == "init":
+                if frame.get("port_version") != PORT_VERSION:
+                    raise ValueError(f"port_version {frame.get('port_version')!r} is not supported")
+                agent = ProtocolAgent(
+                    int(frame["agent_id"]),
+                    np.random.default_rng(int(frame["seed"])),
+                    frame.get("params", {}),
+                )
+                _answer(
+                    out,
+                    {
+                        "port": "ready",
+                        "port_version": PORT_VERSION,
+                        "name": agent.name,
+                        "version": "0.1.0",
+                    },
+                )
+            elif agent is None:
+                raise ValueError("the first frame must be init")
+            elif kind == "step":
+                _answer(out, {"port": "action", "action": agent.step(frame["obs"])})
+            elif kind == "hook":
+                request = {k: v for k, v in frame.items() if k != "port"}
+                _answer(out, {"port": "hook_result", **agent.hook(request)})
+            else:
+                raise ValueError(f"unknown frame {kind!r}")
+        except Exception as exc:  # an agent answers every frame, even one it cannot process
+            traceback.print_exc(file=err)
+            _answer(out, {"port": "error", "error": f"{type(exc).__name__}: {exc}"})
+    return 0
+
+
+def main() -> None:
+    sys.exit(serve(sys.stdin, sys.stdout, sys.stderr))
+
+
+if __name__ == "__main__":
+    main()
