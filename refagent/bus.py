@@ -169,10 +169,8 @@ class Bus:
                 ox, oy = body.frame.to_own(other.x, other.y)
                 peers.append({"id": other_id, "x": ox, "y": oy})
         markers = []
-        if (
-            self.goal is not None
-            and math.hypot(self.goal[0] - body.x, self.goal[1] - body.y) <= 1.0
-        ):
+        goal = self.goal
+        if goal is not None and math.hypot(goal[0] - body.x, goal[1] - body.y) <= 1.0:
             gx, gy = body.frame.to_own(*goal)
             markers.append({"id": 0, "kind": "goal", "x": gx, "y": gy})
         inbox, body.inbox = body.inbox, []
