@@ -1,0 +1,85 @@
+"""How fast the harness world drives agents: `python -m conformance.bench`.
+
+Runs a fault-free world (every due message delivered before each round of steps) of
+`--agents` agents for `--duration` virtual seconds at 10 Hz, and prints agent steps per
+wall-clock second and virtual seconds simulated per wall-clock second. The agent is
+`--agent "<command>"` (over stdio) or `--factory module:callable` (in process). The
+wall clock here measures the harness; it never feeds the world.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from conformance.adapters import HandleFactory, in_process, load_factory
+from conformance.harness import HarnessWorld
+from conformance.stdio import subprocess_factory
+
+__all__ = ["BenchResult", "bench", "main"]
+
+
+class BenchResult:
+    """Figures of one benchmark run."""
+
+    def __init__(self, agents: int, steps: int, virtual: float, start: float, run: float) -> None:
+        self.agents = agents
+        self.steps = steps
+        self.virtual_seconds = virtual
+        self.startup_seconds = start
+        self.run_seconds = run
+
+    @property
+    def steps_per_second(self) -> float:
+        """Agent steps per wall-clock second (startup excluded)."""
+        return self.steps / self.run_seconds if self.run_seconds > 0 else float("inf")
+
+    @property
+    def speedup(self) -> float:
+        """Virtual seconds per wall-clock second."""
+        return self.virtual_seconds / self.run_seconds if self.run_seconds > 0 else float("inf")
+
+    def render(self) -> str:
+        return (
+            f"{self.agents} agents, {self.virtual_seconds:.1f} virtual s, {self.steps} steps: "
+            f"startup {self.startup_seconds * 1000:.0f} ms, run {self.run_seconds:.3f} s, "
+            f"{self.steps_per_second:,.0f} steps/s, {self.speedup:,.0f}x real time"
+        )
+
+
+def bench(
+    factory: HandleFactory, agents: int = 4, duration: float = 60.0, seed: int = 0
+) -> BenchResult:
+    """Time a fault-free run of `agents` agents over `duration` virtual seconds."""
+    t0 = time.perf_counter()
+    world = HarnessWorld(factory, np.random.default_rng(seed), agents)
+    t1 = time.perf_counter()
+    with world:
+        world.run(duration, dt=0.1)
+        t2 = time.perf_counter()
+        steps = len(world.trace.of_kind("step"))
+    return BenchResult(agents, steps, duration, t1 - t0, t2 - t1)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line of the benchmark; prints one line of figures."""
+    parser = argparse.ArgumentParser(prog="python -m conformance.bench", description=__doc__)
+    which = parser.add_mutually_exclusive_group(required=True)
+    which.add_argument("--agent", help="command running the agent over NDJSON on stdio")
+    which.add_argument("--factory", help="in-process agent factory, as module:callable")
+    parser.add_argument("--agents", type=int, default=4, help="how many agents (2..8)")
+    parser.add_argument("--duration", type=float, default=60.0, help="virtual seconds")
+    args = parser.parse_args(argv)
+    factory = (
+        in_process(load_factory(args.factory)) if args.factory else subprocess_factory(args.agent)
+    )
+    print(bench(factory, args.agents, args.duration).render())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,479 @@
+"""The subprocess adapter: an agent is any program speaking NDJSON on stdin/stdout.
+
+The stdio binding of spec/port.md: the host writes one JSON object a line to the
+agent's standard input (`$defs/host_frame`) and reads exactly one line back for each
+(`$defs/agent_frame`), `init` -> `ready` first, then `step` -> `action`,
+`hook` -> `hook_result`, and finally `shutdown`, after which the agent exits with 0.
+
+What this adapter guarantees to its caller:
+
+- every answer arrives within `timeout` seconds (`startup_timeout` for `ready`) or the
+  agent is killed and `AgentHung` raised;
+- no answer line is longer than `max_line` bytes (`AgentLineTooLong`);
+- an answer that is not a JSON object, is the wrong frame, or fails the port schema
+  raises `AgentNotJson`, `AgentWrongFrame` or `AgentSchemaInvalid`; an agent that dies
+  raises `AgentCrashed` with its exit status; `{"port": "error"}` raises
+  `AgentErrorFrame` and leaves the agent running;
+- the agent's standard error is drained by a background thread into a ring of its
+  last lines, so a chatty agent never blocks on a full pipe; every error carries that
+  ring and the last lines read from standard output;
+- `close` sends `shutdown`, waits briefly, then terminates and kills the agent's
+  process group, and always reaps the process: no zombies.
+
+Timeouts use `selectors` on the raw pipe descriptors (Linux and other POSIX systems).
+They are measured with a monotonic wall clock: they bound real waiting on a real
+process and never feed the harness's virtual time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import selectors
+import shlex
+import signal
+import subprocess
+import threading
+import time
+from collections import deque
+from collections.abc import Mapping, Sequence
+from typing import IO, Any
+
+from conformance.adapters import AgentHandle, HandleFactory, check_hook_request
+from conformance.errors import (
+    AdapterError,
+    AgentCrashed,
+    AgentErrorFrame,
+    AgentHung,
+    AgentLineTooLong,
+    AgentNotJson,
+    AgentSchemaInvalid,
+    AgentWrongFrame,
+    HandshakeError,
+)
+from conformance.schemas import (
+    PORT_VERSION,
+    cached_port_problems,
+    frame_problems,
+    hook_result_problems,
+)
+
+__all__ = [
+    "DEFAULT_MAX_LINE",
+    "DEFAULT_TIMEOUT",
+    "SubprocessHandle",
+    "subprocess_factory",
+]
+
+DEFAULT_TIMEOUT = 5.0
+"""Seconds an agent may take to answer one frame."""
+DEFAULT_MAX_LINE = 1 << 20
+"""Longest answer line accepted, in bytes (1 MiB)."""
+
+_SHOWN_CHARS = 400  # how much of one line a report quotes
+
+
+def _shown(raw: bytes) -> str:
+    text = raw.decode("utf-8", errors="replace").rstrip("\r\n")
+    if len(text) > _SHOWN_CHARS:
+        return text[:_SHOWN_CHARS] + f"... ({len(raw)} bytes)"
+    return text
+
+
+def _brief(value: Any) -> str:
+    text = json.dumps(value)
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not valid JSON")
+
+
+class _StderrRing:
+    """Drains a stream on a daemon thread into a ring of its last lines."""
+
+    def __init__(self, stream: IO[bytes], keep: int, max_line: int) -> None:
+        self.lines: deque[str] = deque(maxlen=keep)
+        self._lock = threading.Lock()
+        self._stream = stream
+        self._max_line = max_line
+        self._thread = threading.Thread(target=self._run, name="agent-stderr", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        try:
+            while True:
+                line = self._stream.readline(self._max_line)
+                if not line:
+                    return
+                with self._lock:
+                    self.lines.append(_shown(line))
+        except (OSError, ValueError):
+            return  # the stream was closed under us: nothing more to read
+
+    def join(self, timeout: float) -> None:
+        self._thread.join(timeout)
+
+    def alive(self) -> bool:
+        return self._thread.is_alive()
+
+    def tail(self) -> list[str]:
+        with self._lock:
+            return list(self.lines)
+
+
+class SubprocessHandle(AgentHandle):
+    """An agent running as a child process, driven over NDJSON (see the module docstring).
+
+    The constructor starts the process and performs the handshake; it raises
+    `HandshakeError` when the answer is not `ready` with `port_version` 1, and the other
+    `AdapterError`s when the agent crashes, hangs or writes garbage before that.
+    """
+
+    def __init__(
+        self,
+        command: str | Sequence[str],
+        agent_id: int,
+        seed: int,
+        params: Mapping[str, Any] | None = None,
+        *,
+        timeout: float = DEFAULT_TIMEOUT,
+        startup_timeout: float | None = None,
+        max_line: int = DEFAULT_MAX_LINE,
+        stderr_lines: int = 40,
+        stdout_lines: int = 10,
+        shutdown_grace: float = 1.0,
+        env: Mapping[str, str] | None = None,
+        cwd: str | None = None,
+    ) -> None:
+        argv = shlex.split(command) if isinstance(command, str) else list(command)
+        if not argv:
+            raise ValueError("empty agent command")
+        self.agent_id = agent_id
+        self.name = " ".join(argv)
+        self.command = argv
+        self.timeout = timeout
+        self.max_line = max_line
+        self.shutdown_grace = shutdown_grace
+        self.exit_code: int | None = None
+        """The process's exit status once it has ended (negative: killed by a signal)."""
+        self.version = ""
+        self._stdout_tail: deque[str] = deque(maxlen=stdout_lines)
+        self._buf = bytearray()
+        self._scan_from = 0
+        self._closed = False
+        self._steps = 0
+        try:
+            self._proc = subprocess.Popen(
+                argv,
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                bufsize=0,
+                start_new_session=True,  # its own process group, so close() reaches children
+                env=None if env is None else dict(env),
+                cwd=cwd,
+            )
+        except OSError as exc:
+            self._closed = True
+            raise AdapterError(f"cannot start {self.name!r}: {exc}", agent=self.name) from exc
+        assert self._proc.stdin and self._proc.stdout and self._proc.stderr
+        self._stdin: IO[bytes] = self._proc.stdin
+        self._stdout: IO[bytes] = self._proc.stdout
+        self._stderr_stream: IO[bytes] = self._proc.stderr
+        self._stderr = _StderrRing(self._stderr_stream, stderr_lines, max_line)
+        os.set_blocking(self._stdin.fileno(), False)
+        os.set_blocking(self._stdout.fileno(), False)
+        self._read_sel = selectors.DefaultSelector()
+        self._read_sel.register(self._stdout.fileno(), selectors.EVENT_READ)
+        self._write_sel = selectors.DefaultSelector()
+        self._write_sel.register(self._stdin.fileno(), selectors.EVENT_WRITE)
+        self._handshake(seed, dict(params or {}), startup_timeout or timeout)
+
+    # -- the frames -----------------------------------------------------------------
+
+    def _handshake(self, seed: int, params: dict[str, Any], timeout: float) -> None:
+        init = {
+            "port": "init",
+            "port_version": PORT_VERSION,
+            "agent_id": self.agent_id,
+            "seed": seed,
+            "params": params,
+        }
+        problems = frame_problems("host_frame", init)
+        if problems:
+            self.close()
+            raise ValueError(f"invalid init frame: {'; '.join(problems)}")
+        frame = self._exchange(init, timeout, "init")
+        if frame.get("port") != "ready":
+            raise self._fail(
+                HandshakeError, f"expected a 'ready' frame in answer to init, got {_brief(frame)}"
+            )
+        if frame.get("port_version") != PORT_VERSION:
+            raise self._fail(
+                HandshakeError,
+                f"port_version mismatch: the agent speaks {frame.get('port_version')!r}, "
+                f"this suite speaks {PORT_VERSION}",
+            )
+        problems = frame_problems("agent_frame", frame)
+        if problems:
+            raise self._fail(HandshakeError, f"invalid ready frame: {'; '.join(problems)}")
+        self.name = str(frame["name"]) or self.name
+        self.version = str(frame.get("version", ""))
+
+    def step(self, obs: dict[str, Any]) -> dict[str, Any]:
+        self._steps += 1
+        what = f"step {self._steps}"
+        frame = self._exchange({"port": "step", "obs": obs}, self.timeout, what)
+        if frame.get("port") != "action":
+            raise self._fail(AgentWrongFrame, f"expected an 'action' frame, got {_brief(frame)}")
+        extra = sorted(set(frame) - {"port", "action"})
+        problems = [f"unexpected key {k!r} in the action frame" for k in extra]
+        if "action" not in frame:
+            problems.append("the action frame lacks 'action'")
+        else:
+            problems += cached_port_problems("action", frame["action"])
+        if problems:
+            raise self._fail(
+                AgentSchemaInvalid,
+                "invalid action: " + "; ".join(problems),
+                problems=problems,
+            )
+        action: dict[str, Any] = frame["action"]
+        return action
+
+    def hook(self, request: dict[str, Any]) -> dict[str, Any]:
+        req = check_hook_request(request)
+        frame = self._exchange({"port": "hook", **req}, self.timeout, f"hook {req['hook']}")
+        if frame.get("port") != "hook_result":
+            raise self._fail(
+                AgentWrongFrame, f"expected a 'hook_result' frame, got {_brief(frame)}"
+            )
+        result = {k: v for k, v in frame.items() if k != "port"}
+        problems = hook_result_problems(req, result)
+        if problems:
+            raise self._fail(
+                AgentSchemaInvalid,
+                f"invalid result of hook {req['hook']!r}: " + "; ".join(problems),
+                problems=problems,
+            )
+        return result
+
+    def _exchange(self, frame: dict[str, Any], timeout: float, what: str) -> dict[str, Any]:
+        """Send one frame and return the answer, parsed and known to be a JSON object."""
+        if self._closed:
+            raise AgentCrashed("the agent is closed", agent=self.name, exit_code=self.exit_code)
+        self._check_quiet(what)
+        deadline = time.monotonic() + timeout
+        self._write(json.dumps(frame, allow_nan=False).encode() + b"\n", deadline, what)
+        line = self._read_line(deadline, what, timeout)
+        try:
+            value = json.loads(line.decode("utf-8"), parse_constant=_reject_constant)
+        except (UnicodeDecodeError, ValueError) as exc:
+            raise self._fail(AgentNotJson, f"answer to {what} is not JSON: {exc}") from None
+        if not isinstance(value, dict):
+            raise self._fail(
+                AgentWrongFrame, f"answer to {what} is a JSON {type(value).__name__}, not a frame"
+            )
+        if value.get("port") == "error":
+            problems = frame_problems("agent_frame", value)
+            if problems:
+                raise self._fail(AgentSchemaInvalid, "invalid error frame", problems=problems)
+            raise AgentErrorFrame(
+                f"the agent could not process {what}: {value['error']}",
+                error=str(value["error"]),
+                agent=self.name,
+                stdout_tail=list(self._stdout_tail),
+                stderr_tail=self._stderr.tail(),
+            )
+        return value
+
+    # -- the pipes ------------------------------------------------------------------
+
+    def _check_quiet(self, what: str) -> None:
+        """Refuse an agent that wrote output nobody asked for (a second answer line).
+
+        Each frame gets exactly one line; anything waiting before the next frame is sent
+        would be taken as the answer to it and put the stream out of step.
+        """
+        if not self._buf and self._read_sel.select(0):
+            try:
+                chunk = os.read(self._stdout.fileno(), 1 << 16)
+            except BlockingIOError:
+                chunk = None
+            if chunk == b"":
+                raise self._crashed(f"closed its output before {what}")
+            self._buf += chunk or b""
+        if self._buf:
+            extra = bytes(self._buf[: self._buf.find(b"\n")] if b"\n" in self._buf else self._buf)
+            self._stdout_tail.append(_shown(extra))
+            raise self._fail(
+                AgentWrongFrame, f"wrote a line nobody asked for before {what}: {_shown(extra)}"
+            )
+
+    def _write(self, data: bytes, deadline: float, what: str) -> None:
+        view = memoryview(data)
+        while view:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise self._fail(
+                    AgentHung,
+                    f"did not read its input ({what}) within {self.timeout} s",
+                    timeout=self.timeout,
+                )
+            if not self._write_sel.select(remaining):
+                continue
+            try:
+                written = os.write(self._stdin.fileno(), view)
+            except BlockingIOError:
+                continue
+            except (BrokenPipeError, ConnectionResetError):
+                raise self._crashed(f"closed its input before {what}") from None
+            view = view[written:]
+
+    def _read_line(self, deadline: float, what: str, timeout: float) -> bytes:
+        while True:
+            newline = self._buf.find(b"\n", self._scan_from)
+            if newline >= 0:
+                line = bytes(self._buf[:newline])
+                del self._buf[: newline + 1]
+                self._scan_from = 0
+                self._stdout_tail.append(_shown(line))
+                if len(line) > self.max_line:
+                    raise self._fail(
+                        AgentLineTooLong,
+                        f"answer to {what} is {len(line)} bytes, over the {self.max_line} limit",
+                    )
+                return line
+            self._scan_from = len(self._buf)
+            if len(self._buf) > self.max_line:
+                self._stdout_tail.append(_shown(bytes(self._buf[:_SHOWN_CHARS])))
+                raise self._fail(
+                    AgentLineTooLong,
+                    f"answer to {what} exceeds the {self.max_line}-byte line limit",
+                )
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                if self._buf:
+                    self._stdout_tail.append(_shown(bytes(self._buf)) + "  (no newline)")
+                raise self._fail(
+                    AgentHung, f"no answer to {what} within {timeout} s", timeout=timeout
+                )
+            if not self._read_sel.select(remaining):
+                continue
+            try:
+                chunk = os.read(self._stdout.fileno(), 1 << 16)
+            except BlockingIOError:
+                continue
+            if not chunk:
+                if self._buf:
+                    self._stdout_tail.append(_shown(bytes(self._buf)) + "  (no newline)")
+                raise self._crashed(f"closed its output before answering {what}")
+            self._buf += chunk
+
+    # -- failure and shutdown -----------------------------------------------------
+
+    def _crashed(self, detail: str) -> AgentCrashed:
+        """The agent's pipes closed: give it a moment to exit, then report its status."""
+        try:
+            code: int | None = self._proc.wait(self.shutdown_grace)
+        except subprocess.TimeoutExpired:
+            code = None
+            detail += " (and was still running; killed)"
+        suffix = "" if code is None else f"; exit status {code}"
+        error = self._fail(AgentCrashed, detail + suffix, exit_code=code)
+        assert isinstance(error, AgentCrashed)
+        return error
+
+    def _fail(self, cls: type[AdapterError], detail: str, **extra: Any) -> AdapterError:
+        """Stop the agent for good and build the error `cls`, carrying its last lines."""
+        self._terminate(graceful=False)
+        return cls(
+            detail,
+            agent=self.name,
+            stdout_tail=list(self._stdout_tail),
+            stderr_tail=self._stderr.tail(),
+            **extra,
+        )
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def __del__(self) -> None:
+        # A handle dropped without close() must not leave a process behind.
+        if not getattr(self, "_closed", True):
+            with contextlib.suppress(Exception):
+                self._terminate(graceful=False)
+
+    def stderr_tail(self) -> list[str]:
+        """The last lines the agent wrote on standard error (complete once closed)."""
+        return self._stderr.tail()
+
+    def stdout_tail(self) -> list[str]:
+        """The last lines read from the agent's standard output."""
+        return list(self._stdout_tail)
+
+    @property
+    def pid(self) -> int:
+        """The agent's process id (its process group id too)."""
+        return self._proc.pid
+
+    def close(self) -> None:
+        """Send `shutdown`, wait up to `shutdown_grace` s for exit, then terminate and kill."""
+        if self._closed:
+            return
+        if self._proc.poll() is None:
+            with contextlib.suppress(AdapterError, OSError):
+                deadline = time.monotonic() + self.shutdown_grace
+                self._write(b'{"port": "shutdown"}\n', deadline, "shutdown")
+        self._terminate()
+
+    def _terminate(self, graceful: bool = True) -> None:
+        """End the process for good and reap it; `graceful` first lets it exit by itself."""
+        if self._closed:
+            return
+        self._closed = True
+        with contextlib.suppress(OSError):
+            self._stdin.close()  # EOF tells a well-behaved agent to stop even if it missed shutdown
+        signals = [signal.SIGTERM, signal.SIGKILL]
+        if not graceful:
+            self._signal(signals.pop(0))  # a hung or garbling agent gets no grace
+        while True:
+            try:
+                self._proc.wait(self.shutdown_grace)
+                break
+            except subprocess.TimeoutExpired:
+                if not signals:
+                    self._proc.wait()  # after SIGKILL this returns promptly
+                    break
+                self._signal(signals.pop(0))
+        self.exit_code = self._proc.returncode
+        # The process is gone; its stderr reaches EOF unless a child still holds it.
+        self._stderr.join(self.shutdown_grace)
+        self._read_sel.close()
+        self._write_sel.close()
+        with contextlib.suppress(OSError):
+            self._stdout.close()
+        if not self._stderr.alive():
+            with contextlib.suppress(OSError):
+                self._stderr_stream.close()
+
+    def _signal(self, sig: signal.Signals) -> None:
+        if self._proc.poll() is not None:
+            return
+        try:
+            os.killpg(self._proc.pid, sig)
+        except (ProcessLookupError, PermissionError):
+            with contextlib.suppress(ProcessLookupError):
+                self._proc.send_signal(sig)
+
+
+def subprocess_factory(command: str | Sequence[str], **options: Any) -> HandleFactory:
+    """A `HandleFactory` starting `command` once per agent; `options` go to SubprocessHandle."""
+
+    def make(agent_id: int, seed: int, params: Mapping[str, Any]) -> AgentHandle:
+        return SubprocessHandle(command, agent_id, seed, params, **options)
+
+    return make
