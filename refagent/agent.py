@@ -22,6 +22,7 @@ from .protocol import (
     LocOverride,
     ProtocolCore,
     ProtocolParams,
+    Resolved,
     VerdictApplied,
 )
 from .protocol.exchanger import choose_demonstrated
@@ -100,11 +101,13 @@ class ProtocolAgent:
             self._maybe_open(peers, now)
         out = core.take_output()
         self.events.extend(out.events)
-        for event in out.events:
+        for event in out.events:  # remember who already shares what (LX-1)
             if isinstance(event, VerdictApplied) and isinstance(
                 event.verdict, LocLabelled | LocOverride
             ):
-                self._shown.add((event.peer, event.shown_label))
+                self._shown.add((event.peer, event.verdict.label))
+            elif isinstance(event, Resolved) and event.resolution.reply_type != "LOC_FORGET":
+                self._shown.add((event.peer, event.resolution.reply_label))
         return {
             "messages": [m.to_json() for m in out.messages],
             "motion": None if out.motion is None else out.motion.to_json(),
