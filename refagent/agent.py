@@ -16,16 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from .protocol import (
-    GroundingStore,
-    LocLabelled,
-    LocOverride,
-    ProtocolCore,
-    ProtocolParams,
-    Resolved,
-    VerdictApplied,
-)
-from .protocol.exchanger import choose_demonstrated
+from .opening import OpeningPolicy
+from .protocol import GroundingStore, ProtocolCore, ProtocolParams
 
 __all__ = ["AgentConfigError", "ProtocolAgent", "make_protocol_agent"]
 
@@ -75,8 +67,7 @@ class ProtocolAgent:
         self.agent_id = agent_id
         self.core = ProtocolCore(agent_id, rng, protocol_params)
         self.goal_broadcast = False
-        self._pending: tuple[str, int] | None = None  # from the initiate hook
-        self._shown: set[tuple[int, int]] = set()  # (peer, label) demonstrated (LX-1)
+        self.opening = OpeningPolicy(meetings=self.strategy == "label_at_meeting")
         self.events: list[object] = []  # every core event, for traces and metrics
 
     @property
@@ -97,17 +88,10 @@ class ProtocolAgent:
             core.receive(item, now)
         core.handle_timers(now)
         self._see_goal(obs["markers"], now)
-        if core.conversation is None:
-            self._maybe_open(peers, now)
+        self.opening.open(core, peers, now, self.autonomous)
         out = core.take_output()
         self.events.extend(out.events)
-        for event in out.events:  # remember who already shares what (LX-1)
-            if isinstance(event, VerdictApplied) and isinstance(
-                event.verdict, LocLabelled | LocOverride
-            ):
-                self._shown.add((event.peer, event.verdict.label))
-            elif isinstance(event, Resolved) and event.resolution.reply_type != "LOC_FORGET":
-                self._shown.add((event.peer, event.resolution.reply_label))
+        self.opening.observe(out.events)
         return {
             "messages": [m.to_json() for m in out.messages],
             "motion": None if out.motion is None else out.motion.to_json(),
@@ -136,12 +120,10 @@ class ProtocolAgent:
                 raise ValueError(f"initiate: unknown protocol {protocol!r}")
             if not isinstance(peer, int):
                 raise ValueError("initiate: peer must be an agent id")
-            accepted = self.core.may_initiate(protocol) and (
-                protocol == "label_at_meeting" or choose_demonstrated(self.core) is not None
-            )
-            if accepted:
-                self._pending = (protocol, peer)
-            return {"accepted": accepted}
+            return {"accepted": self.opening.request(self.core, protocol, peer)}
+        if name == "begin_iteration":
+            self.goal_broadcast = False
+            return {}
         raise ValueError(f"unknown hook {name!r}")
 
     # ---- decisions -------------------------------------------------------------
@@ -153,37 +135,6 @@ class ProtocolAgent:
                 self.core.broadcast_goal((marker["x"], marker["y"]), self.reference, now)
                 self.goal_broadcast = True
                 return
-
-    def _maybe_open(self, peers: Mapping[int, tuple[float, float]], now: float) -> None:
-        core = self.core
-        if self._pending is not None:
-            protocol, peer = self._pending
-            self._pending = None
-            if core.may_initiate(protocol) and peer in peers:
-                if protocol == "label_at_meeting":
-                    core.invite(peer, now)
-                elif choose_demonstrated(core) is not None:
-                    core.offer(peer, now)
-            return
-        if not self.autonomous:
-            return
-        x, y = core.position()
-        by_distance = sorted((math.hypot(px - x, py - y), pid) for pid, (px, py) in peers.items())
-        shown = choose_demonstrated(core)
-        if shown is not None and core.may_initiate("location_exchanger"):
-            for distance, pid in by_distance:  # AG-14: nearest first, then smaller id
-                if distance <= core.params.demo_range and (pid, shown.label) not in self._shown:
-                    core.offer(pid, now)  # LX-1
-                    return
-        if self.strategy == "label_at_meeting" and core.may_initiate("label_at_meeting"):
-            for distance, pid in by_distance:
-                if distance > core.params.meeting_range:
-                    break
-                px, py = peers[pid]
-                if core.store.at((x + px) / 2, (y + py) / 2) is None:  # LM-1
-                    core.invite(pid, now)
-                    return
-
 
 def _number(request: Mapping[str, Any], key: str) -> float:
     value = request.get(key)
