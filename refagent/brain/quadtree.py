@@ -1,0 +1,315 @@
+"""Quad-tree decomposition of a blocked map and the graph of its free leaves.
+
+Theory of operation
+-------------------
+The blocked map (True = the robot's centre may not be there) is padded with blocked cells
+to a power-of-two square and cut top-down into square leaves: a square whose cells are
+all free or all blocked is a leaf; any other square is split in four. A square still mixed
+at the minimum leaf size is a blocked leaf, so a path through free leaves never touches a
+blocked cell. Whether a square is uniform is an O(1) look-up in a summed-area table, and
+each level of the tree is processed as one set of numpy arrays, so the build loops over
+the (about log2 of the map size) levels only.
+
+Two free leaves are joined in the graph when they share a stretch of edge (4-adjacency by
+boundary overlap; touching in a corner is not enough). An edge's *portal* is the midpoint
+of the shared stretch, and its weight is the length of the way centre -> portal -> centre,
+so a shortest leaf path is the shortest path through the portals. The search is A* in
+networkx with the straight-line distance between leaf centres as heuristic.
+
+Coordinates are cell units of the blocked array (see :mod:`refagent.brain.raster`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+from typing import Any, cast
+
+import networkx as nx
+import numpy as np
+
+from refagent.brain.raster import BoolArray, FloatArray, IntArray
+
+Point = tuple[float, float]
+
+#: How far, in cells, portal end points are pulled in from the corners of the leaves.
+PORTAL_INSET = 0.01
+
+
+@dataclass(frozen=True)
+class QuadTree:
+    """The free leaves of a decomposition, their adjacency graph and connected components.
+
+    Attributes:
+        shape: shape ``(nx, ny)`` of the blocked map decomposed.
+        x0, y0, size: lower corner and side of each free leaf, in cells; leaf ``k`` covers
+            cells ``x0[k] .. x0[k] + size[k] - 1`` (and likewise in y).
+        blocked_leaves: how many blocked leaves the tree has (padding included).
+        label: free-leaf id of every cell of the map (``[ix, iy]``), -1 where blocked.
+        component: connected-component id of each free leaf.
+        graph: networkx graph on the free-leaf ids; edge data ``weight`` and ``portal``.
+    """
+
+    shape: tuple[int, int]
+    x0: IntArray
+    y0: IntArray
+    size: IntArray
+    blocked_leaves: int
+    label: IntArray
+    component: IntArray
+    graph: Any = field(repr=False)
+
+    @property
+    def leaf_count(self) -> int:
+        """Number of free leaves."""
+        return int(self.size.size)
+
+    def centre(self, leaf: int) -> Point:
+        """Centre of a free leaf, in cell units."""
+        half = 0.5 * float(self.size[leaf])
+        return (float(self.x0[leaf]) + half, float(self.y0[leaf]) + half)
+
+    def leaf_at(self, u: float, v: float) -> int:
+        """Free leaf holding the point ``(u, v)`` (cell units), or -1 if it is blocked or
+        outside the map."""
+        ix, iy = math.floor(u), math.floor(v)
+        nx_, ny_ = self.shape
+        if not (0 <= ix < nx_ and 0 <= iy < ny_):
+            return -1
+        return int(self.label[ix, iy])
+
+    def leaf_path(self, start_leaf: int, goal_leaf: int) -> list[int] | None:
+        """Shortest sequence of free leaves from ``start_leaf`` to ``goal_leaf`` (portal
+        distances), or None when they are not connected."""
+        if start_leaf < 0 or goal_leaf < 0:
+            return None
+        if self.component[start_leaf] != self.component[goal_leaf]:
+            return None
+        if start_leaf == goal_leaf:
+            return [start_leaf]
+        cx = (self.x0 + 0.5 * self.size).tolist()
+        cy = (self.y0 + 0.5 * self.size).tolist()
+
+        def heuristic(a: int, b: int) -> float:
+            return math.hypot(cx[a] - cx[b], cy[a] - cy[b])
+
+        path = nx.astar_path(self.graph, start_leaf, goal_leaf, heuristic=heuristic)
+        return [int(k) for k in cast(list[int], path)]
+
+    def raw_path(self, start: Point, goal: Point) -> list[Point] | None:
+        """Unsmoothed path from ``start`` to ``goal`` (cell units, both in free leaves):
+        start, then per leaf-to-leaf step the portal and the next leaf's centre, the last
+        leaf's centre replaced by the goal. None when no path exists. Every segment lies
+        inside one free leaf, so the path is collision-free."""
+        leaves = self.leaf_path(self.leaf_at(*start), self.leaf_at(*goal))
+        if leaves is None:
+            return None
+        points: list[Point] = [start]
+        for k, (a, b) in enumerate(itertools.pairwise(leaves)):
+            points.append(cast(Point, self.graph.edges[a, b]["portal"]))
+            if k < len(leaves) - 2:
+                points.append(self.centre(b))
+        points.append(goal)
+        return points
+
+    def portals(self, leaves: list[int], inset: float = PORTAL_INSET) -> list[tuple[Point, Point]]:
+        """The shared edge stretches crossed along a leaf sequence, each as its ``(left,
+        right)`` end points seen in the direction of travel, pulled ``inset`` cells in from
+        the stretch's ends (so that a path through them keeps off the corners)."""
+        out: list[tuple[Point, Point]] = []
+        for a, b in itertools.pairwise(leaves):
+            ax0, ay0, sa = int(self.x0[a]), int(self.y0[a]), int(self.size[a])
+            bx0, by0, sb = int(self.x0[b]), int(self.y0[b]), int(self.size[b])
+            if ax0 + sa == bx0 or bx0 + sb == ax0:  # side by side along x
+                x = float(bx0 if ax0 + sa == bx0 else ax0)
+                lo = max(ay0, by0) + inset
+                hi = min(ay0 + sa, by0 + sb) - inset
+                # moving +x, the left hand is +y
+                out.append(((x, hi), (x, lo)) if ax0 < bx0 else ((x, lo), (x, hi)))
+            else:  # one above the other
+                y = float(by0 if ay0 + sa == by0 else ay0)
+                lo = max(ax0, bx0) + inset
+                hi = min(ax0 + sa, bx0 + sb) - inset
+                # moving +y, the left hand is -x
+                out.append(((lo, y), (hi, y)) if ay0 < by0 else ((hi, y), (lo, y)))
+        return out
+
+    def taut_path(self, start: Point, goal: Point) -> list[Point] | None:
+        """The shortest path from ``start`` to ``goal`` inside the corridor of leaves that
+        the graph search picks (the funnel algorithm over the corridor's portals), or None
+        when no path exists. Its corners are portal end points."""
+        leaves = self.leaf_path(self.leaf_at(*start), self.leaf_at(*goal))
+        if leaves is None:
+            return None
+        return funnel(start, goal, self.portals(leaves))
+
+
+def _cross(o: Point, a: Point, b: Point) -> float:
+    """z of (a - o) x (b - o): positive when b is to the left of o -> a."""
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def funnel(start: Point, goal: Point, portals: list[tuple[Point, Point]]) -> list[Point]:
+    """Shortest path from ``start`` to ``goal`` through a sequence of portals (each a
+    ``(left, right)`` segment seen in the direction of travel), by the funnel algorithm:
+    the apex keeps the narrowest wedge that sees every next portal, and a corner becomes a
+    waypoint when the wedge closes over it."""
+    gates = [(start, start), *portals, (goal, goal)]
+    path: list[Point] = [start]
+    apex = left = right = start
+    apex_i = left_i = right_i = 0
+    i = 1
+    while i < len(gates):
+        new_left, new_right = gates[i]
+        # tighten the right side when the new right point is left of (inside) it
+        if _cross(apex, right, new_right) >= 0.0:
+            if apex == right or _cross(apex, left, new_right) < 0.0:
+                right, right_i = new_right, i
+            else:  # the right side crossed the left one: the left corner is a waypoint
+                path.append(left)
+                apex, apex_i = left, left_i
+                right, right_i = apex, apex_i
+                i = apex_i + 1
+                continue
+        if _cross(apex, left, new_left) <= 0.0:
+            if apex == left or _cross(apex, right, new_left) > 0.0:
+                left, left_i = new_left, i
+            else:  # the left side crossed the right one: the right corner is a waypoint
+                path.append(right)
+                apex, apex_i = right, right_i
+                left, left_i = apex, apex_i
+                i = apex_i + 1
+                continue
+        i += 1
+    if path[-1] != goal:
+        path.append(goal)
+    return path
+
+
+def _pow2_floor(n: int) -> int:
+    return 1 << (n.bit_length() - 1)
+
+
+def decompose(blocked: BoolArray, *, min_leaf: int = 1, max_leaf: int | None = None) -> QuadTree:
+    """Quad-tree decomposition of ``blocked`` (``[ix, iy]``, True = blocked).
+
+    ``min_leaf`` (a power of two, default 1 cell) is the smallest square: a mixed square of
+    that size becomes a blocked leaf. ``max_leaf`` (a power of two, or None for no limit)
+    caps the side of free leaves; smaller leaves cost more graph nodes but keep leaf
+    centres closer to the shortest route, which helps the smoothed path.
+    """
+    grid = np.asarray(blocked, dtype=np.bool_)
+    if grid.ndim != 2 or grid.shape[0] < 1 or grid.shape[1] < 1:
+        raise ValueError(f"blocked must be a non-empty 2-D array, got shape {grid.shape}")
+    if min_leaf < 1 or min_leaf & (min_leaf - 1):
+        raise ValueError(f"min_leaf must be a power of two >= 1, got {min_leaf!r}")
+    if max_leaf is not None and (max_leaf < min_leaf or max_leaf & (max_leaf - 1)):
+        raise ValueError(f"max_leaf must be a power of two >= min_leaf, got {max_leaf!r}")
+    nx_, ny_ = grid.shape
+    n = 1 << max(0, (max(nx_, ny_) - 1).bit_length())
+    padded = np.ones((n, n), dtype=np.bool_)
+    padded[:nx_, :ny_] = grid
+    sat = np.zeros((n + 1, n + 1), dtype=np.int64)
+    sat[1:, 1:] = padded.cumsum(axis=0).cumsum(axis=1)
+
+    side = n if max_leaf is None else min(n, _pow2_floor(max_leaf))
+    side = max(side, min_leaf)
+    starts = np.arange(0, n, side, dtype=np.int64)
+    xs = np.repeat(starts, starts.size)
+    ys = np.tile(starts, starts.size)
+    leaf_x: list[IntArray] = []
+    leaf_y: list[IntArray] = []
+    leaf_s: list[IntArray] = []
+    blocked_leaves = 0
+    while xs.size:
+        total = sat[xs + side, ys + side] - sat[xs, ys + side] - sat[xs + side, ys] + sat[xs, ys]
+        free = total == 0
+        full = total == side * side
+        mixed = ~(free | full)
+        leaf_x.append(xs[free])
+        leaf_y.append(ys[free])
+        leaf_s.append(np.full(int(free.sum()), side, dtype=np.int64))
+        blocked_leaves += int(full.sum())
+        if side <= min_leaf:
+            blocked_leaves += int(mixed.sum())
+            break
+        mx, my = xs[mixed], ys[mixed]
+        side //= 2
+        xs = np.concatenate([mx, mx + side, mx, mx + side])
+        ys = np.concatenate([my, my, my + side, my + side])
+
+    x0 = np.concatenate(leaf_x) if leaf_x else np.zeros(0, dtype=np.int64)
+    y0 = np.concatenate(leaf_y) if leaf_y else np.zeros(0, dtype=np.int64)
+    size = np.concatenate(leaf_s) if leaf_s else np.zeros(0, dtype=np.int64)
+    label = _label_cells(n, x0, y0, size)
+    graph, component = _leaf_graph(label, x0, y0, size)
+    return QuadTree(
+        shape=(int(nx_), int(ny_)),
+        x0=x0,
+        y0=y0,
+        size=size,
+        blocked_leaves=blocked_leaves,
+        label=label[:nx_, :ny_].copy(),
+        component=component,
+        graph=graph,
+    )
+
+
+def _label_cells(n: int, x0: IntArray, y0: IntArray, size: IntArray) -> IntArray:
+    """Leaf id of every cell of the padded square (-1 outside free leaves), filled one leaf
+    size at a time with broadcast index arrays."""
+    label = np.full((n, n), -1, dtype=np.int64)
+    ids = np.arange(size.size, dtype=np.int64)
+    for side in np.unique(size).tolist():
+        sel = size == side
+        offs = np.arange(side, dtype=np.int64)
+        xi = x0[sel][:, None, None] + offs[None, :, None]
+        yi = y0[sel][:, None, None] + offs[None, None, :]
+        label[xi, yi] = ids[sel][:, None, None]
+    return label
+
+
+def _adjacent_pairs(first: IntArray, second: IntArray) -> tuple[IntArray, IntArray]:
+    """Distinct leaf pairs (a, b) with a cell of a next to a cell of b along one axis."""
+    both = (first >= 0) & (second >= 0) & (first != second)
+    a = first[both]
+    b = second[both]
+    count = int(max(a.max(initial=-1), b.max(initial=-1))) + 1
+    keys = np.unique(a * count + b)
+    return keys // max(count, 1), keys % max(count, 1)
+
+
+def _leaf_graph(
+    label: IntArray, x0: IntArray, y0: IntArray, size: IntArray
+) -> tuple[Any, IntArray]:
+    """The networkx graph of free leaves and the component id of each leaf."""
+    ha, hb = _adjacent_pairs(label[:-1, :], label[1:, :])  # a left of b
+    va, vb = _adjacent_pairs(label[:, :-1], label[:, 1:])  # a below b
+    x1 = x0 + size
+    y1 = y0 + size
+    # portal: midpoint of the shared stretch of boundary
+    h_px = x0[hb].astype(np.float64)
+    h_py = 0.5 * (np.maximum(y0[ha], y0[hb]) + np.minimum(y1[ha], y1[hb]))
+    v_px = 0.5 * (np.maximum(x0[va], x0[vb]) + np.minimum(x1[va], x1[vb]))
+    v_py = y0[vb].astype(np.float64)
+    a = np.concatenate([ha, va])
+    b = np.concatenate([hb, vb])
+    px: FloatArray = np.concatenate([h_px, v_px])
+    py: FloatArray = np.concatenate([h_py, v_py])
+    cx = x0 + 0.5 * size
+    cy = y0 + 0.5 * size
+    weight = np.hypot(cx[a] - px, cy[a] - py) + np.hypot(cx[b] - px, cy[b] - py)
+
+    graph = nx.Graph()
+    graph.add_nodes_from(range(size.size))
+    graph.add_edges_from(
+        (ea, eb, {"weight": w, "portal": (qx, qy)})
+        for ea, eb, w, qx, qy in zip(
+            a.tolist(), b.tolist(), weight.tolist(), px.tolist(), py.tolist(), strict=True
+        )
+    )
+    component = np.full(size.size, -1, dtype=np.int64)
+    for cid, members in enumerate(nx.connected_components(graph)):
+        component[list(members)] = cid
+    return graph, component

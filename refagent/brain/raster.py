@@ -1,0 +1,116 @@
+"""Raster geometry on boolean cell maps: inflation by a disk and exact segment traversal.
+
+Coordinates here are *cell units* of an array: array cell ``[ix, iy]`` covers the square
+``[ix, ix + 1) x [iy, iy + 1)``; a point ``(u, v)`` in cell units lies in cell
+``(floor(u), floor(v))``. The grid and the planner convert metres to cell units before
+calling these functions, so the geometry is written once.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+BoolArray = npt.NDArray[np.bool_]
+IntArray = npt.NDArray[np.int64]
+FloatArray = npt.NDArray[np.float64]
+
+#: Intervals of a segment shorter than this (in cells) are ignored: they arise where the
+#: segment passes exactly through a cell corner, touching the diagonal cells in one point.
+_CORNER_EPS = 1e-9
+
+
+def disk_offsets(radius_cells: float) -> list[tuple[int, int]]:
+    """Offsets ``(di, dj)`` of the cells a disk of ``radius_cells`` centred on a cell centre
+    overlaps with positive area (exact circle-to-square distance, strictly below the radius).
+
+    A cell at offset ``(di, dj)`` is within reach when the nearest point of its square is
+    closer than the radius to the centre of cell ``(0, 0)``; ``(0, 0)`` is always included.
+    """
+    if not math.isfinite(radius_cells) or radius_cells < 0:
+        raise ValueError(f"radius_cells must be finite and >= 0, got {radius_cells!r}")
+    n = math.ceil(radius_cells + 0.5)
+    out: list[tuple[int, int]] = []
+    for di in range(-n, n + 1):
+        for dj in range(-n, n + 1):
+            gap = math.hypot(max(abs(di) - 0.5, 0.0), max(abs(dj) - 0.5, 0.0))
+            if (di, dj) == (0, 0) or gap < radius_cells:
+                out.append((di, dj))
+    return out
+
+
+def inflate(occupied: BoolArray, radius_cells: float) -> BoolArray:
+    """Dilate ``occupied`` by a disk: a cell becomes blocked when a disk of ``radius_cells``
+    around its centre overlaps an occupied cell (see :func:`disk_offsets`).
+
+    Vectorised as one shifted OR per disk offset (a few dozen array operations), never a
+    loop over cells.
+    """
+    if occupied.ndim != 2:
+        raise ValueError(f"occupied must be a 2-D array, got shape {occupied.shape}")
+    occ = np.asarray(occupied, dtype=np.bool_)
+    out = occ.copy()
+    nx, ny = occ.shape
+    for di, dj in disk_offsets(radius_cells):
+        if (di, dj) == (0, 0) or abs(di) >= nx or abs(dj) >= ny:
+            continue
+        # out[i, j] |= occ[i + di, j + dj] wherever both indices are inside the array
+        dst_x = slice(max(-di, 0), nx - max(di, 0))
+        src_x = slice(max(di, 0), nx - max(-di, 0))
+        dst_y = slice(max(-dj, 0), ny - max(dj, 0))
+        src_y = slice(max(dj, 0), ny - max(-dj, 0))
+        out[dst_x, dst_y] |= occ[src_x, src_y]
+    return out
+
+
+def segment_cells(x0: float, y0: float, x1: float, y1: float) -> tuple[IntArray, IntArray]:
+    """Every cell whose interior the segment ``(x0, y0) -> (x1, y1)`` (cell units) crosses,
+    in order from the first point, and the cells holding the two end points.
+
+    Exact: the segment is cut at every integer grid line it crosses and each piece is
+    assigned to the cell holding its midpoint. A segment through a cell corner does not
+    count the two diagonal cells it only touches in that corner point.
+    """
+    for value in (x0, y0, x1, y1):
+        if not math.isfinite(value):
+            raise ValueError(f"segment end points must be finite, got {(x0, y0, x1, y1)!r}")
+    dx = x1 - x0
+    dy = y1 - y0
+    parts: list[FloatArray] = [np.array([0.0, 1.0])]
+    if dx != 0.0:
+        ks = np.arange(math.floor(min(x0, x1)) + 1, math.ceil(max(x0, x1)), dtype=np.float64)
+        parts.append((ks - x0) / dx)
+    if dy != 0.0:
+        ks = np.arange(math.floor(min(y0, y1)) + 1, math.ceil(max(y0, y1)), dtype=np.float64)
+        parts.append((ks - y0) / dy)
+    t = np.sort(np.concatenate(parts))
+    lengths = np.diff(t)
+    if lengths.size == 0 or not np.any(lengths > _CORNER_EPS):
+        mids = np.array([0.5])
+    else:
+        mids = ((t[:-1] + t[1:]) * 0.5)[lengths > _CORNER_EPS]
+    ix = np.floor(x0 + mids * dx).astype(np.int64)
+    iy = np.floor(y0 + mids * dy).astype(np.int64)
+    # an end point on a grid line lies in the cell above/right of it, which the pieces
+    # need not cross: it is added, so that the end points' own cells always count
+    first = (math.floor(x0), math.floor(y0))
+    last = (math.floor(x1), math.floor(y1))
+    if (int(ix[0]), int(iy[0])) != first:
+        ix = np.concatenate([[first[0]], ix])
+        iy = np.concatenate([[first[1]], iy])
+    if (int(ix[-1]), int(iy[-1])) != last:
+        ix = np.concatenate([ix, [last[0]]])
+        iy = np.concatenate([iy, [last[1]]])
+    return ix, iy
+
+
+def segment_is_free(blocked: BoolArray, x0: float, y0: float, x1: float, y1: float) -> bool:
+    """True when no cell the segment crosses (see :func:`segment_cells`) is blocked and the
+    whole segment lies inside the array (cells outside count as blocked)."""
+    ix, iy = segment_cells(x0, y0, x1, y1)
+    nx, ny = blocked.shape
+    if ix.min() < 0 or iy.min() < 0 or ix.max() >= nx or iy.max() >= ny:
+        return False
+    return not bool(blocked[ix, iy].any())
