@@ -73,6 +73,9 @@ class GridConfig:
             (an update needing more raises ``ValueError``).
         beam_width: full opening angle of a sonar cone, radians (about 30 degrees).
         hit_thickness: radial thickness in metres of the arc marked occupied at an echo.
+        hit_width: opening angle, radians, of the part of that arc marked occupied (the
+            beam's axis region; at most ``beam_width``): a narrower arc keeps door gaps
+            open on the map.
         free_clear_range: distance up to which a beam without echo clears the cone;
             ``None`` means up to the sensor's maximum range.
         sonar_offset: distance of each transducer from the robot centre, metres, along its
@@ -91,6 +94,7 @@ class GridConfig:
     max_cells: int = 20_000
     beam_width: float = math.radians(30.0)
     hit_thickness: float = 0.1
+    hit_width: float = math.radians(20.0)
     free_clear_range: float | None = None
     sonar_offset: float = 0.0
     logodds_free: float = -0.4
@@ -108,6 +112,7 @@ class GridConfig:
         positive("resolution", self.resolution)
         positive("growth_rate", self.growth_rate)
         positive("hit_thickness", self.hit_thickness)
+        positive("hit_width", self.hit_width)
         if not 0 < self.beam_width < math.pi:
             raise ValueError(f"GridConfig.beam_width must be in (0, pi), got {self.beam_width!r}")
         if self.initial_half_cells < 1:
@@ -394,7 +399,12 @@ class OccupancyGrid:
         along = dx * np.cos(phi)[:, None, None] + dy * np.sin(phi)[:, None, None]
         cone = along >= dist * math.cos(half)
         free = cone & (dist < free_to[:, None, None])
-        occ = cone & echo[:, None, None] & (np.abs(dist - r[:, None, None]) <= half_t + 1e-9)
+        # The echo came from somewhere on the arc, most likely near its axis: marking the
+        # whole 30-degree arc would paint door gaps shut, so only a narrower arc gains
+        # occupancy, while the whole cone short of the echo is cleared.
+        hit_half = min(half, cfg.hit_width / 2.0)
+        hit_cone = along >= dist * math.cos(hit_half)
+        occ = hit_cone & echo[:, None, None] & (np.abs(dist - r[:, None, None]) <= half_t + 1e-9)
         delta = np.where(free, cfg.logodds_free, 0.0) + np.where(occ, cfg.logodds_occupied, 0.0)
 
         # sum the evidence over the window all beams span (not the whole map, so the cost

@@ -326,27 +326,39 @@ class Planner:
                 return cached
         return (i_lo, j_lo, i_hi - i_lo + 1, j_hi - j_lo + 1)
 
-    def _prepare(
+    def _blocked_map(
         self, grid: OccupancyGrid, points: Sequence[Point]
-    ) -> tuple[tuple[int, int, int, int], BoolArray, QuadTree]:
+    ) -> tuple[tuple[int, int, int, int], BoolArray]:
+        """The inflated blocked map of the planning region, cached by grid version."""
         region = self._region_for(grid, points)
-        same_grid = grid is self._grid and region == self._region
-        if same_grid and grid.version == self._version and self._tree is not None:
-            assert self._blocked is not None
-            return region, self._blocked, self._tree
+        if (
+            grid is self._grid
+            and region == self._region
+            and grid.version == self._version
+            and self._blocked is not None
+        ):
+            return region, self._blocked
         blocked = grid.blocked(
             self.inflation_radius(grid), unknown_is_free=self.config.unknown_is_free, region=region
         )
         if not (
-            same_grid
-            and self._tree is not None
+            grid is self._grid
+            and region == self._region
             and self._blocked is not None
             and np.array_equal(blocked, self._blocked)
         ):
+            self._tree = None  # the decomposition no longer matches the map
+        self._grid, self._version, self._region, self._blocked = grid, grid.version, region, blocked
+        return region, blocked
+
+    def _prepare(
+        self, grid: OccupancyGrid, points: Sequence[Point]
+    ) -> tuple[tuple[int, int, int, int], BoolArray, QuadTree]:
+        """The blocked map and its decomposition (rebuilt only when the map changed)."""
+        region, blocked = self._blocked_map(grid, points)
+        if self._tree is None:
             self._tree = decompose(blocked, max_leaf=self.config.max_leaf_cells)
             self.decompositions += 1
-        self._grid, self._version, self._region, self._blocked = grid, grid.version, region, blocked
-        assert self._tree is not None
         return region, blocked, self._tree
 
     def plan(self, grid: OccupancyGrid, start: Point, goal: Point) -> list[Point] | None:
@@ -385,7 +397,7 @@ class Planner:
         if not remaining:
             return True
         points = [position, *remaining]
-        region, blocked, _ = self._prepare(grid, points)
+        region, blocked = self._blocked_map(grid, points)  # no decomposition needed
         res = grid.resolution
         i0, j0 = region[0], region[1]
         uv = [(x / res - i0, y / res - j0) for x, y in points]
