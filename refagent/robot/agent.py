@@ -1,0 +1,426 @@
+"""`RobotAgent`: the whole reference robot on the agent port.
+
+Each step it fuses sonar into its occupancy grid, runs the protocol core, makes
+groundings by its strategy, opens meetings and demonstrations (refagent.opening),
+and arbitrates its behaviours into one wheel command (`drive`), in this priority:
+
+1. the goal is in sight: stop there and announce it (GR-1);
+2. a conversation holds the robot's motion (AG-11): stop, go to the demonstrated
+   grounding, follow the demonstrator, or face it;
+3. a goal told by a peer and understood (GR-5): drive there, then search around it;
+4. explore: the nearest reachable frontier of its map, or a random known free point
+   once the map has none;
+with reactive obstacle avoidance over every moving command. The robot gives up the
+search `give_up_time` seconds into an iteration. It never imports the simulator: the
+same agent can drive a real robot through the port.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from refagent.brain import OccupancyGrid, Planner, spatial_entropy
+from refagent.opening import OpeningPolicy
+from refagent.protocol import (
+    GoalHeard,
+    Grounded,
+    GroundingStore,
+    MotionRequest,
+    ProtocolCore,
+    Resolved,
+    Sent,
+)
+
+from .config import RobotConfig
+from .navigation import PathFollower, avoid, frontier_points, wrap
+
+__all__ = ["RobotAgent", "make_robot_agent"]
+
+Point = tuple[float, float]
+
+
+class RobotAgent:
+    """The reference robot: mapping, planning, behaviours, strategies and protocols."""
+
+    name = "refagent.RobotAgent"
+
+    def __init__(
+        self, agent_id: int, rng: np.random.Generator, config: RobotConfig | None = None
+    ) -> None:
+        self.agent_id = agent_id
+        self.config = config or RobotConfig()
+        self.rng = rng
+        self.core = ProtocolCore(agent_id, rng, self.config.protocol)
+        self.grid = OccupancyGrid(self.config.grid)
+        self.planner = Planner(self.config.planner)
+        self.follower = PathFollower(
+            self.planner, self.config.waypoint_tolerance, self.config.replan_period
+        )
+        self.opening = OpeningPolicy(meetings=self.config.strategy == "label_at_meeting")
+        self.stats: Counter[str] = Counter()  # messages sent by type, groundings, cases
+        self._protocol_motion: MotionRequest | None = None
+        self._last_map = -math.inf
+        self._last_entropy = -math.inf
+        self._explore_target: Point | None = None
+        self._explore_chosen_at = -math.inf
+        self._failed_targets: list[tuple[float, Point]] = []
+        self._pose = (0.0, 0.0, 0.0)
+        self._peers: dict[int, Point] = {}
+        self._last_seen: dict[int, Point] = {}
+        self._blocked_since: float | None = None
+        self._escape_until = -math.inf
+        self._escape_turn = 1.0
+        self.begin_iteration()
+
+    @property
+    def store(self) -> GroundingStore:
+        return self.core.store
+
+    def begin_iteration(self) -> None:
+        """A new task (PORT-12): forget the goal, keep map and groundings."""
+        self.iteration_start: float | None = None
+        self.found_goal = False
+        self.told_goal: Point | None = None  # where a peer's reference put the goal
+        self.told_at: float | None = None
+        self._search_until = -math.inf
+        self._search_point: Point | None = None
+        self.follower.clear()
+        self._explore_target = None
+
+    # ---- the port ------------------------------------------------------------
+    def step(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        now = float(obs["t"])
+        pose = obs["pose"]
+        self._pose = (float(pose["x"]), float(pose["y"]), float(pose["theta"]))
+        if self.iteration_start is None:
+            self.iteration_start = now
+        self._peers = {int(p["id"]): (float(p["x"]), float(p["y"])) for p in obs["peers"]}
+        self._last_seen.update(self._peers)
+        self._map(obs.get("sonar"), now)
+        core = self.core
+        core.observe(now, self._pose, self._peers)
+        for item in obs["messages"]:
+            core.receive(item, now)
+        core.handle_timers(now)
+        self._watch_blocked(obs["motion"]["status"], now)
+        self._see_markers(obs["markers"], now)
+        if self.config.makes_groundings:
+            self.opening.open(core, self._peers, now)
+        self._report_arrival(now)
+        messages = self._absorb_output(now)
+        command = self._command(obs.get("sonar"), now)
+        if command is None:
+            return {"messages": messages, "motion": {"kind": "stop"}}
+        return {"messages": messages, "motion": {"kind": "drive", "v": command[0], "w": command[1]}}
+
+    def hook(self, request: Mapping[str, Any]) -> dict[str, Any]:
+        name = request.get("hook")
+        if name == "list_groundings":
+            return {"groundings": [g.to_json() for g in self.store]}
+        if name == "create_grounding":
+            x, y = float(request["x"]), float(request["y"])
+            if "label" in request:
+                if request["label"] in self.store:
+                    raise ValueError(f"label {request['label']} is already grounded")
+                g = self.store.insert(int(request["label"]), x, y, int(request.get("refcount", 1)))
+            else:
+                g, _ = self.store.make(x, y, self.rng)
+            return {"grounding": g.to_json()}
+        if name == "initiate":
+            return {
+                "accepted": self.opening.request(
+                    self.core, str(request.get("protocol")), int(request.get("peer", -1))
+                )
+            }
+        if name == "begin_iteration":
+            self.begin_iteration()
+            return {}
+        raise ValueError(f"unknown hook {name!r}")
+
+    # ---- perception and the map ------------------------------------------------
+    def _map(self, sonar: Mapping[str, Any] | None, now: float) -> None:
+        x, y, theta = self._pose
+        if sonar is None or now - self._last_map < self.config.map_period:
+            return
+        self._last_map = now
+        angles, ranges = [], []
+        for a, r in zip(sonar["angles"], sonar["ranges"], strict=True):
+            if r is not None and self._peers:
+                ex, ey = x + r * math.cos(theta + a), y + r * math.sin(theta + a)
+                if any(
+                    math.dist((ex, ey), p) <= self.config.peer_echo_radius
+                    for p in self._peers.values()
+                ):
+                    continue  # the echo of another robot is not part of the map
+            angles.append(a)
+            ranges.append(r)
+        self.grid.update_sonar(self._pose, angles, ranges, float(sonar["max_range"]))
+        self.grid.mark_free_disk(x, y, self.config.robot_radius)
+
+    def _see_markers(self, markers: list[Mapping[str, Any]], now: float) -> None:
+        x, y, _ = self._pose
+        for marker in markers:
+            mx, my = float(marker["x"]), float(marker["y"])
+            if marker["kind"] == "goal" and not self.found_goal:
+                self.found_goal = True
+                if self.config.makes_groundings:  # the control group sends no goal messages
+                    self.core.broadcast_goal((mx, my), self.config.reference, now)
+            elif (
+                marker["kind"] == "feature"
+                and self.config.strategy == "environment_feature"
+                and self.core.conversation is None
+                and math.hypot(mx - x, my - y) <= self.config.feature_range
+            ):
+                self._make_grounding(mx, my, "feature")
+        if (
+            self.config.strategy == "spatial_entropy"
+            and now - self._last_entropy >= self.config.entropy_period
+        ):
+            self._last_entropy = now
+            if self.core.conversation is None:
+                entropy = spatial_entropy(
+                    self.grid,
+                    x,
+                    y,
+                    box_cells=self.config.entropy_box_cells,
+                    min_known_share=self.config.entropy_min_known_share,
+                )
+                if entropy > self.config.entropy_threshold:
+                    self._make_grounding(x, y, "entropy")
+
+    def _make_grounding(self, x: float, y: float, how: str) -> None:
+        # only called with no conversation held, so no label is reserved (LM-5)
+        grounding, made = self.store.make(x, y, self.rng)
+        if made:
+            self.core.record(Grounded(how, None, grounding))
+
+    # ---- protocol bookkeeping ----------------------------------------------------
+    def _absorb_output(self, now: float) -> list[dict[str, Any]]:
+        """Take the core's output: follow its motion requests, count its events, learn
+        told goals; returns the messages to send."""
+        out = self.core.take_output()
+        if out.motion is not None:
+            self._protocol_motion = None if out.motion.kind == "resume" else out.motion
+            if out.motion.kind != "goto":
+                self.follower.clear()
+        self.opening.observe(out.events)
+        for event in out.events:
+            if isinstance(event, Sent):
+                self.stats[f"sent_{event.message.TYPE}"] += 1
+            elif isinstance(event, Resolved):
+                self.stats[f"case_{event.resolution.case}"] += 1
+            elif isinstance(event, Grounded):
+                self.stats[f"grounded_{event.how}"] += 1
+            elif (
+                isinstance(event, GoalHeard)
+                and event.point is not None
+                and not self.found_goal
+                and self.told_goal is None
+            ):
+                self.told_goal = event.point
+                self.told_at = now
+                self.follower.clear()
+        return [m.to_json() for m in out.messages]
+
+    def _report_arrival(self, now: float) -> None:
+        """Tell the core the demonstrated grounding is reached, once the follower has
+        caught up and can see where the robot stands (LX-6, LX-7)."""
+        request = self._protocol_motion
+        if request is not None and request.kind == "goto" and request.x is not None:
+            assert request.y is not None
+            here = math.dist(self._pose[:2], (request.x, request.y))
+            if here <= self.config.waypoint_tolerance and self._follower_in_tow():
+                self.core.motion_arrived(now)
+
+    def _leading_peer_position(self) -> Point | None:
+        conv = self.core.conversation
+        if conv is None:
+            return None
+        return self._peers.get(conv.peer, self._last_seen.get(conv.peer))
+
+    def _follower_in_tow(self) -> bool:
+        """While leading a demonstration, whether the follower is seen close behind;
+        the leader waits for it otherwise, so that it is not lost on the way."""
+        conv = self.core.conversation
+        if conv is None or conv.role != "demonstrator":
+            return True
+        peer = self._peers.get(conv.peer)
+        return peer is not None and math.dist(self._pose[:2], peer) <= self.config.tow_distance
+
+    def _face(self, target: Point | None, now: float) -> tuple[float, float] | None:
+        if target is None:
+            return None
+        x, y, theta = self._pose
+        error = wrap(math.atan2(target[1] - y, target[0] - x) - theta)
+        return (0.0, max(-self.config.max_turn, min(self.config.max_turn, 2.0 * error)))
+
+    # ---- behaviours --------------------------------------------------------------
+    def _command(self, sonar: Mapping[str, Any] | None, now: float) -> tuple[float, float] | None:
+        """The arbitrated wheel command, or None to stop."""
+        cfg = self.config
+        if self.found_goal:
+            return None
+        request = self._protocol_motion
+        if request is not None:
+            command = self._protocol_command(request, now)
+        elif self.iteration_start is not None and now - self.iteration_start >= cfg.give_up_time:
+            return None  # gave up (the host counts it)
+        elif (self.told_goal is not None and now < self._search_until) or self._heading_to_told():
+            command = self._seek_told_goal(now)
+        else:
+            command = self._explore(now)
+        if command is None:
+            return None
+        if now < self._escape_until:
+            return (-0.1, self._escape_turn)
+        if sonar is not None and command[0] > 0.0:
+            command = avoid(
+                command, sonar["angles"], sonar["ranges"], cfg.avoid_distance, cfg.max_turn
+            )
+        return command
+
+    def _protocol_command(self, request: MotionRequest, now: float) -> tuple[float, float] | None:
+        cfg = self.config
+        x, y, _ = self._pose
+        if request.kind == "stop":
+            return None
+        if request.kind == "goto":
+            assert request.x is not None and request.y is not None
+            target = (request.x, request.y)
+            if not self._follower_in_tow():
+                return self._face(self._leading_peer_position(), now)
+            if self.follower.goal != target:
+                self.follower.set_goal(self.grid, (x, y), target, now)
+            return self.follower.command(self.grid, self._pose, now, cfg.max_speed, cfg.max_turn)
+        peer = self._peers.get(request.peer) if request.peer is not None else None
+        target = peer if peer is not None else self._last_seen.get(request.peer or -1)
+        if target is None:
+            return None
+        distance = math.dist((x, y), target)
+        if request.kind == "follow" and (distance > cfg.follow_distance or peer is None):
+            # drive (around walls) toward where the peer is, or was last seen
+            goal = self.follower.goal
+            if goal is None or math.dist(goal, target) > 0.3:
+                self.follower.set_goal(self.grid, (x, y), target, now)
+            if peer is not None or not self.follower.arrived((x, y)):
+                v, w = self.follower.command(
+                    self.grid, self._pose, now, cfg.max_speed, cfg.max_turn
+                )
+                if peer is not None:  # keep the following distance
+                    v *= min(1.0, (distance - cfg.follow_distance) / 0.5)
+                return (v, w)
+        return self._face(target, now)
+
+    def _heading_to_told(self) -> bool:
+        return self.told_goal is not None and self._search_until == -math.inf
+
+    def _seek_told_goal(self, now: float) -> tuple[float, float] | None:
+        """Drive to the told goal, then search around it for goal_search_time (GR-5)."""
+        cfg = self.config
+        assert self.told_goal is not None
+        position = self._pose[:2]
+        if self._search_until == -math.inf:  # still on the way
+            if self.follower.goal != self.told_goal:
+                self.follower.set_goal(self.grid, position, self.told_goal, now)
+            if self.follower.arrived(position) or self.follower.unreachable:
+                self._search_until = now + cfg.goal_search_time
+                self._search_point = None
+            else:
+                return self.follower.command(
+                    self.grid, self._pose, now, cfg.max_speed, cfg.max_turn
+                )
+        if (
+            self._search_point is None
+            or self.follower.arrived(position)
+            or (self.follower.unreachable)
+        ):
+            angle = float(self.rng.uniform(-math.pi, math.pi))
+            radius = cfg.goal_search_radius * math.sqrt(float(self.rng.uniform()))
+            self._search_point = (
+                self.told_goal[0] + radius * math.cos(angle),
+                self.told_goal[1] + radius * math.sin(angle),
+            )
+            self.follower.set_goal(self.grid, position, self._search_point, now)
+        if now >= self._search_until:  # the hint did not pay off: explore again
+            self.told_goal = None
+            self.follower.clear()
+        return self.follower.command(self.grid, self._pose, now, cfg.max_speed, cfg.max_turn)
+
+    def _explore(self, now: float) -> tuple[float, float] | None:
+        """Frontier exploration; random free points once no frontier is left."""
+        cfg = self.config
+        position = self._pose[:2]
+        stale = now - self._explore_chosen_at >= 5.0 * cfg.replan_period
+        if (
+            self._explore_target is None
+            or self.follower.goal != self._explore_target
+            or self.follower.arrived(position)
+            or self.follower.unreachable
+            or stale
+        ):
+            self._choose_explore_target(now)
+        if self._explore_target is None:
+            return (0.0, cfg.max_turn)  # nothing to aim for yet: look around
+        return self.follower.command(self.grid, self._pose, now, cfg.max_speed, cfg.max_turn)
+
+    def _choose_explore_target(self, now: float) -> None:
+        position = self._pose[:2]
+        self._failed_targets = [(t, p) for t, p in self._failed_targets if now - t < 30.0]
+        points = frontier_points(self.grid)
+        if len(points):
+            d = np.hypot(points[:, 0] - position[0], points[:, 1] - position[1])
+            keep = d >= 1.0
+            for _, p in self._failed_targets:
+                keep &= np.hypot(points[:, 0] - p[0], points[:, 1] - p[1]) > 1.0
+            points, d = points[keep], d[keep]
+        if len(points):
+            # the nearest few, one drawn at random, so that robots spread out
+            order = np.argsort(d, kind="stable")[:8]
+            candidates = [(float(points[i, 0]), float(points[i, 1])) for i in order]
+        else:
+            free = self.grid.states() == 1
+            ix, iy = np.nonzero(free)
+            if ix.size == 0:
+                self._explore_target = None
+                return
+            i0, j0 = self.grid.origin_cell
+            pick = self.rng.integers(0, ix.size, size=3)
+            res = self.grid.resolution
+            candidates = [
+                (float((ix[k] + i0 + 0.5) * res), float((iy[k] + j0 + 0.5) * res)) for k in pick
+            ]
+        start = int(self.rng.integers(0, len(candidates)))
+        for k in range(min(3, len(candidates))):
+            target = candidates[(start + k) % len(candidates)]
+            if self.follower.set_goal(self.grid, position, target, now):
+                self._explore_target = target
+                self._explore_chosen_at = now
+                return
+            self._failed_targets.append((now, target))
+        self._explore_target = None
+
+    def _watch_blocked(self, status: str, now: float) -> None:
+        """Pushed against something for a second: back off turning, and replan."""
+        if status != "blocked":
+            self._blocked_since = None
+            return
+        if self._blocked_since is None:
+            self._blocked_since = now
+        elif now - self._blocked_since >= 1.0 and now >= self._escape_until:
+            self._escape_until = now + 1.5
+            self._escape_turn = float(self.rng.choice([-1.0, 1.0])) * self.config.max_turn
+            self._blocked_since = None
+            self.follower.clear()
+            self._explore_target = None
+
+
+def make_robot_agent(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> RobotAgent:
+    """The in-process factory of the agent port (PORT-10): params as RobotConfig keys."""
+    return RobotAgent(agent_id, rng, RobotConfig.from_mapping(params))

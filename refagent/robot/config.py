@@ -1,0 +1,152 @@
+"""Every number of the reference robot, in one place, validated on load.
+
+`RobotConfig.from_mapping` takes a nested mapping (say from a TOML experiment file):
+top-level brain keys, and the sections `protocol` (spec/parameters.yaml), `grid`
+(refagent.brain.GridConfig) and `planner` (refagent.brain.PlannerConfig). Unknown keys
+and bad values raise `RobotConfigError` naming the key. Defaults are the seed paper's
+values where it gives one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+from refagent.brain import GridConfig, PlannerConfig
+from refagent.protocol import ProtocolParams
+
+__all__ = ["REFERENCES", "STRATEGIES", "RobotConfig", "RobotConfigError"]
+
+STRATEGIES = ("none", "label_at_meeting", "spatial_entropy", "environment_feature")
+REFERENCES = ("indexical", "symbolic")
+
+
+class RobotConfigError(ValueError):
+    """A robot configuration key is unknown or its value is not allowed."""
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """The reference robot's parameters.
+
+    Attributes:
+        strategy: the grounding strategy, one of STRATEGIES ("none" is the control group:
+            it makes no groundings and sends no goal messages).
+        reference: how the goal is told, "indexical" or "symbolic" (GR-2, GR-3).
+        entropy_threshold: spatial entropy above which the spot is grounded (paper: 0.75).
+        entropy_period: seconds between two entropy checks (paper: 10 s).
+        entropy_box_cells: side of the entropy box in cells (paper: 15).
+        entropy_min_known_share: share of the box that must be known for a reading.
+        feature_range: a feature marker this close is grounded (paper: 2 m).
+        give_up_time: seconds after which a robot stops searching (paper: 10 min).
+        max_speed: forward speed limit, m/s (Pioneer default 0.5).
+        max_turn: turn-rate limit, rad/s.
+        robot_radius: half the robot's width, m.
+        avoid_distance: an echo closer than this ahead makes the robot turn away, m.
+        waypoint_tolerance: a waypoint counts as reached this close, m.
+        follow_distance: how far behind a demonstrator the follower keeps, m.
+        tow_distance: a demonstrator drives on only while it sees its follower this
+            close, and waits for it otherwise, m.
+        goal_search_radius: around a heard goal, search points are drawn this far, m.
+        goal_search_time: seconds spent searching around a heard goal.
+        replan_period: seconds between checks of the current path and exploration target.
+        map_period: seconds between two sonar fusions into the map.
+        peer_echo_radius: sonar echoes this close to a perceived robot are not mapped, m.
+    """
+
+    strategy: str = "label_at_meeting"
+    reference: str = "indexical"
+    entropy_threshold: float = 0.75
+    entropy_period: float = 10.0
+    entropy_box_cells: int = 15
+    entropy_min_known_share: float = 0.5
+    feature_range: float = 2.0
+    give_up_time: float = 600.0
+    max_speed: float = 0.5
+    max_turn: float = 1.5
+    robot_radius: float = 0.2
+    avoid_distance: float = 0.4
+    waypoint_tolerance: float = 0.15
+    follow_distance: float = 1.0
+    tow_distance: float = 2.5
+    goal_search_radius: float = 2.0
+    goal_search_time: float = 60.0
+    replan_period: float = 3.0
+    map_period: float = 0.5
+    peer_echo_radius: float = 0.35
+    protocol: ProtocolParams = field(default_factory=ProtocolParams.default)
+    grid: GridConfig = field(default_factory=GridConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+
+    def __post_init__(self) -> None:
+        if self.strategy not in STRATEGIES:
+            raise RobotConfigError(f"strategy must be one of {STRATEGIES}, got {self.strategy!r}")
+        if self.reference not in REFERENCES:
+            raise RobotConfigError(f"reference must be one of {REFERENCES}, got {self.reference!r}")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.type in ("float", "int"):
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise RobotConfigError(f"{f.name} must be a number, got {value!r}")
+                if not math.isfinite(value) or value < 0:
+                    raise RobotConfigError(f"{f.name} must be finite and >= 0, got {value!r}")
+        if not 0.0 <= self.entropy_threshold <= 1.0:
+            raise RobotConfigError("entropy_threshold must lie in [0, 1]")
+        if not 0.0 <= self.entropy_min_known_share <= 1.0:
+            raise RobotConfigError("entropy_min_known_share must lie in [0, 1]")
+        if self.entropy_box_cells < 1 or self.entropy_box_cells % 2 == 0:
+            raise RobotConfigError("entropy_box_cells must be an odd number of at least 1")
+        for name in ("max_speed", "max_turn", "entropy_period", "map_period", "replan_period"):
+            if getattr(self, name) <= 0:
+                raise RobotConfigError(f"{name} must be greater than 0")
+
+    @property
+    def makes_groundings(self) -> bool:
+        return self.strategy != "none"
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> RobotConfig:
+        """Build from nested plain data; raises RobotConfigError naming the bad key."""
+        if not isinstance(data, Mapping):
+            raise RobotConfigError("robot configuration must be a table of keys")
+        own = {f.name for f in fields(cls)} - {"protocol", "grid", "planner"}
+        kwargs: dict[str, Any] = {}
+        for key, value in data.items():
+            if key in own:
+                kwargs[key] = value
+            elif key == "protocol":
+                try:
+                    kwargs[key] = ProtocolParams.from_mapping(_table(key, value))
+                except ValueError as exc:
+                    raise RobotConfigError(f"protocol: {exc}") from None
+            elif key in ("grid", "planner"):
+                section_cls = GridConfig if key == "grid" else PlannerConfig
+                table = _table(key, value)
+                allowed = {f.name for f in fields(section_cls)}
+                unknown = sorted(set(table) - allowed)
+                if unknown:
+                    raise RobotConfigError(
+                        f"{key}: unknown key(s) {unknown}; allowed: {sorted(allowed)}"
+                    )
+                try:
+                    kwargs[key] = section_cls(**table)
+                except (TypeError, ValueError) as exc:
+                    raise RobotConfigError(f"{key}: {exc}") from None
+            else:
+                allowed_keys = sorted(own | {"protocol", "grid", "planner"})
+                raise RobotConfigError(f"unknown robot key {key!r}; allowed: {allowed_keys}")
+        try:
+            return cls(**kwargs)
+        except TypeError as exc:
+            raise RobotConfigError(str(exc)) from None
+
+    def with_(self, **changes: Any) -> RobotConfig:
+        return replace(self, **changes)
+
+
+def _table(key: str, value: Any) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise RobotConfigError(f"{key} must be a table of keys, got {type(value).__name__}")
+    return value
