@@ -1,0 +1,90 @@
+# The documentation site. Build with: .venv/bin/mkdocs build --strict
+# The protocol reference under docs/reference/ is generated from spec/ by
+# docs/_tools/gen_reference.py; the API pages are generated at build time by the hook
+# docs/_tools/api_pages.py, for the modules that import.
+site_name: groundcomm
+site_description: Grounded spatial communication for robot teams
+docs_dir: docs
+strict: true
+exclude_docs: |
+  _tools/
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.indexes
+    - navigation.top
+    - search.highlight
+    - content.code.copy
+  palette:
+    scheme: default
+    primary: teal
+
+extra_css:
+  - stylesheets/extra.css
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: sphinx
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            members_order: source
+            show_signature_annotations: true
+            separate_signature: true
+            filters: ["!^_"]
+
+hooks:
+  - docs/_tools/api_pages.py
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - md_in_html
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.details
+  - pymdownx.highlight
+  - pymdownx.inlinehilite
+  - pymdownx.snippets:
+      base_path: [.]
+      check_paths: true
+  - pymdownx.superfences:
+      custom_fences:
+        - name: mermaid
+          class: mermaid
+          format: !!python/name:pymdownx.superfences.fence_code_format
+
+nav:
+  - Home: index.md
+  - Guides:
+      - Implement the protocol yourself: guides/implement.md
+      - Embed refagent in your stack: guides/embed.md
+      - Reproduce the paper: guides/reproduce.md
+      - Add a layout, strategy or noise model: guides/extend.md
+  - Protocol reference:
+      - reference/index.md
+      - Normative text: reference/protocol.md
+      - Label-at-meeting: reference/label_at_meeting.md
+      - Location exchanger: reference/location_exchanger.md
+      - Messages: reference/messages.md
+      - Decision table: reference/decision-table.md
+      - Parameters and timers: reference/parameters.md
+      - Agent port: reference/port.md
+      - Anchor scheme: reference/anchors.md
+  # The hook appends the API pages of the modules that import.
+  - API reference:
+      - api/index.md

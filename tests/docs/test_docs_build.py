@@ -1,0 +1,122 @@
+"""The site builds with `mkdocs build --strict`, and the built pages hold what they should."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _load(name: str, path: Path) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+api_pages = _load("docs_api_pages", ROOT / "docs" / "_tools" / "api_pages.py")
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    out = tmp_path_factory.mktemp("site")
+    result = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(out)],
+        cwd=ROOT,
+        env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert result.returncode == 0, f"mkdocs build --strict failed:\n{result.stderr}"
+    yield out
+
+
+def _html(site: Path, page: str) -> str:
+    return (site / page / "index.html").read_text(encoding="utf-8")
+
+
+def test_clause_anchors_are_in_the_built_pages(site: Path) -> None:
+    protocol = _html(site, "reference/protocol")
+    for ident in ("MSG-1", "KB-7", "AG-4", "LM-6", "LX-7", "CR-6", "GR-3"):
+        assert f'id="{ident}"' in protocol
+    assert 'id="PORT-11"' in _html(site, "reference/port")
+    assert 'id="CR.C1.TIE"' in _html(site, "reference/decision-table")
+
+
+def test_state_diagrams_are_mermaid_blocks(site: Path) -> None:
+    for name, roles in (("label_at_meeting", 2), ("location_exchanger", 2)):
+        html = _html(site, f"reference/{name}")
+        assert html.count('<pre class="mermaid"><code>stateDiagram-v2') == roles
+
+
+def test_guides_include_the_example_agent(site: Path) -> None:
+    html = _html(site, "guides/implement")
+    assert 'class</span><span class="w"> </span><span class="nc">Agent' in html
+    assert (site / "examples" / "stdio_agent.py").is_file()  # downloadable
+
+
+def test_search_index_knows_the_clauses(site: Path) -> None:
+    index = json.loads((site / "search" / "search_index.json").read_text(encoding="utf-8"))
+    text = " ".join(doc["text"] for doc in index["docs"])
+    assert "LM-6" in text and "LABEL_MEETING_ACCEPT" in text
+
+
+def test_api_pages_render_the_modules_that_import(site: Path) -> None:
+    pages, _failed = api_pages.discover()
+    assert {p.package for p in pages} >= {"refagent", "refagent.protocol"}
+    for page in pages:
+        html = _html(site, f"api/{page.package}")
+        assert "doc-heading" in html, page.package  # mkdocstrings rendered something
+    assert "ProtocolCore" in _html(site, "api/refagent.protocol")
+    assert "ProtocolAgent" in _html(site, "api/refagent")
+
+
+def test_a_module_that_does_not_import_is_left_out(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pkg = tmp_path / "docs_probe_pkg"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "__init__.py").write_text('"""A package without __all__."""\n')
+    (pkg / "good.py").write_text('"""Fine."""\n\ndef f() -> int:\n    return 1\n')
+    (pkg / "broken.py").write_text("import module_that_is_not_there_at_all\n")
+    (pkg / "sub" / "__init__.py").write_text("raise RuntimeError('half-written')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    pages, failed = api_pages.discover(["docs_probe_pkg", "docs_probe_missing"])
+    assert [p.package for p in pages] == ["docs_probe_pkg"]
+    assert pages[0].modules == ["docs_probe_pkg.good"]
+    assert "ModuleNotFoundError" in pages[0].left_out["docs_probe_pkg.broken"]
+    assert "half-written" in failed["docs_probe_pkg.sub"]
+    assert "docs_probe_missing" in failed
+    assert "docs_probe_pkg.broken" in pages[0].markdown()
+
+
+def test_clause_ids_in_docstrings_link_to_the_reference(site: Path) -> None:
+    html = _html(site, "api/refagent")
+    assert '<a href="../../reference/protocol/#LM-1">LM-1</a>' in html
+    assert '<a href="../../reference/port/#PORT-2">PORT-2</a>' in html
+
+
+def test_link_clauses_leaves_code_links_and_headings_alone() -> None:
+    html = (
+        "<p>By LM-6 and PORT-10.</p><code>LM-6</code><a href='x'>AG-1</a>"
+        "<h2 id='h'>KB-2</h2><p>GR-3<br>x</p>"
+    )
+    assert api_pages.link_clauses(html, "../") == (
+        '<p>By <a href="../reference/protocol/#LM-6">LM-6</a> and '
+        '<a href="../reference/port/#PORT-10">PORT-10</a>.</p><code>LM-6</code>'
+        "<a href='x'>AG-1</a><h2 id='h'>KB-2</h2>"
+        '<p><a href="../reference/protocol/#GR-3">GR-3</a><br>x</p>'
+    )

@@ -1,0 +1,121 @@
+"""The generated protocol reference is up to date with spec/ and covers all of it."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import groundspec
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _load(name: str, path: Path) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+gen = _load("docs_gen_reference", ROOT / "docs" / "_tools" / "gen_reference.py")
+PAGES: dict[str, str] = gen.render_pages()
+
+
+def test_committed_pages_are_up_to_date_with_spec() -> None:
+    stale = gen.check()
+    assert not stale, (
+        f"docs/reference/ is out of date with spec/ ({', '.join(stale)}); "
+        f"regenerate it with `{gen.REGENERATE_COMMAND}` and commit the result"
+    )
+
+
+def test_rendering_is_deterministic() -> None:
+    assert gen.render_pages() == PAGES
+
+
+def test_check_reports_a_stale_page(tmp_path: Path) -> None:
+    gen.write(tmp_path)
+    assert gen.check(tmp_path) == []
+    page = tmp_path / "messages.md"
+    page.write_text(page.read_text(encoding="utf-8") + "\nedited by hand\n", encoding="utf-8")
+    (tmp_path / "parameters.md").unlink()
+    assert sorted(gen.check(tmp_path)) == ["messages.md", "parameters.md"]
+
+
+def _clause_ids(relative: str) -> list[str]:
+    text = (groundspec.SPEC_DIR / relative).read_text(encoding="utf-8")
+    return re.findall(r"^- \*\*([A-Z]+-\d+)\*\*", text, flags=re.M)
+
+
+def test_every_clause_has_its_anchor_on_its_page() -> None:
+    for source, page in (("protocol.md", "protocol.md"), ("port.md", "port.md")):
+        ids = _clause_ids(source)
+        assert len(ids) > 10
+        for ident in ids:
+            assert gen.clause_page(ident) == page
+            assert PAGES[page].count(f'<a id="{ident}"></a>') == 1, ident
+
+
+def test_every_clause_link_points_at_an_anchor_that_exists() -> None:
+    anchors = {
+        name: set(re.findall(r'<a id="([^"]+)"></a>', text))
+        | set(re.findall(r"\{#([^}]+)\}", text))
+        for name, text in PAGES.items()
+    }
+    for name, text in PAGES.items():
+        for target, ident in re.findall(r"\]\(([\w-]*\.md)?#([^)]+)\)", text):
+            assert ident in anchors[target or name], f"{name} links to {target or name}#{ident}"
+
+
+def test_machine_pages_follow_the_transition_tables() -> None:
+    for name in groundspec.machine_names():
+        machine = groundspec.machine(name)
+        page = PAGES[f"{name}.md"]
+        diagrams = re.findall(r"```mermaid\n(.*?)```", page, flags=re.S)
+        assert len(diagrams) == len(machine["roles"])
+        for role, diagram in zip(machine["roles"], diagrams, strict=True):
+            arrows = re.findall(r"^    (\w+) --> (\w+) : (\S+)", diagram, flags=re.M)
+            rows = [t for t in machine["transitions"] if t["role"] == role]
+            assert arrows == [(t["from"], t["to"], t["id"]) for t in rows]
+            assert f"[*] --> {machine['roles'][role]['initial']}" in diagram
+        for t in machine["transitions"]:
+            line = next(x for x in page.splitlines() if x.startswith(f'| <a id="{t["id"]}">'))
+            assert f"`{t['input']}`" in line
+            assert all(f"`{o}`" in line for o in t["outputs"])
+            assert f"[{t['clause']}]({gen.clause_page(t['clause'])}#{t['clause']})" in line
+        for timer, info in machine["timers"].items():
+            assert f"timer-{timer}" in page and f"param-{info['parameter']}" in page
+
+
+def test_every_message_and_field_is_listed() -> None:
+    schema = groundspec.message_schema()
+    page = PAGES["messages.md"]
+    for message_type in schema["properties"]["type"]["enum"]:
+        assert f"### {message_type} {{#{message_type}}}" in page
+        for field in schema["$defs"]["bodies"][message_type]["properties"]:
+            section = page.split(f"### {message_type} ")[1].split("\n### ")[0]
+            assert f"| `{field}` |" in section, (message_type, field)
+    for field in schema["required"]:
+        assert f"| `{field}` |" in page
+
+
+def test_decision_table_rows_and_parameters_are_all_there() -> None:
+    table = groundspec.decision_table()
+    page = PAGES["decision-table.md"]
+    for row in table["rows"]:
+        line = next(x for x in page.splitlines() if x.startswith(f'| <a id="{row["id"]}">'))
+        assert f"messages.md#{row['reply']['type']}" in line
+    for name, value in groundspec.parameters().items():
+        assert f'| <a id="param-{name}"></a>`{name}` | {value} |' in PAGES["parameters.md"]
+
+
+def test_port_page_lists_every_frame() -> None:
+    defs = groundspec.port_schema()["$defs"]
+    for key in ("host_frame", "agent_frame"):
+        for alt in defs[key]["oneOf"]:
+            assert f"{{#frame-{alt['properties']['port']['const']}}}" in PAGES["port.md"]
