@@ -80,7 +80,11 @@ class TraceLine:
 
 
 class Bus:
-    """Agents, their world poses and frames, and one clock. Step with `step()`."""
+    """Agents, their world poses and frames, and one clock. Step with `step()`.
+
+    With `task_speed` > 0 an agent left to its task (no motion request, or `resume`)
+    drives straight ahead at that speed, so that agents leave a conversation moving.
+    """
 
     def __init__(
         self,
@@ -88,11 +92,13 @@ class Bus:
         speed: float = 0.5,
         perception_range: float = 8.0,
         follow_distance: float = 1.0,
+        task_speed: float = 0.0,
     ) -> None:
         self.dt = dt
         self.speed = speed
         self.perception_range = perception_range
         self.follow_distance = follow_distance
+        self.task_speed = task_speed  # agents left to their task drive straight on
         self.t = 0.0
         self.bodies: dict[int, _Body] = {}
         self.goal: tuple[float, float] | None = None
@@ -186,7 +192,12 @@ class Bus:
 
     def _move(self, body: _Body) -> None:
         motion = body.motion
-        if motion is None or motion["kind"] in ("stop", "resume", "drive"):
+        if motion is None or motion["kind"] in ("resume", "drive"):
+            body.x += self.task_speed * self.dt * math.cos(body.theta)
+            body.y += self.task_speed * self.dt * math.sin(body.theta)
+            body.status = "idle"
+            return
+        if motion["kind"] == "stop":
             body.status = "idle"
             return
         if motion["kind"] == "face":

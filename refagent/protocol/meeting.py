@@ -168,6 +168,7 @@ class Meeting(Conversation):
         super().__init__(core, role, peer, conv_id)
         self.proposed: list[int] = []  # every label this agent proposed here (LM-5)
         self.agreed: int | None = None
+        self.place_at_proposal: tuple[float, float] | None = None
 
     @property
     def reserved(self) -> tuple[int, ...]:
@@ -199,6 +200,7 @@ class Meeting(Conversation):
     def out_send_LABEL_MEETING_LOC_NAME(self) -> None:
         label = self.core.store.fresh_label(self.core.rng, reserved=self.proposed)
         self.proposed.append(label)
+        self.place_at_proposal = self._midpoint()  # both stand still now (LM-6)
         self.send(LabelMeetingLocName, label=label)
 
     def out_send_LABEL_MEETING_ACCEPT(self) -> None:
@@ -208,7 +210,8 @@ class Meeting(Conversation):
     def out_kb_ground_meeting_place(self) -> None:
         label = self._incoming_label()
         self.agreed = label
-        place = self.meeting_place()
+        accepted_ours = isinstance(self.message, LabelMeetingAccept)
+        place = self.place_at_proposal if accepted_ours else self._midpoint()
         if place is None:
             # LM-6 needs a perception of the peer; one was had to start the meeting,
             # so this only happens when a host never reported the peer at all.
@@ -216,7 +219,7 @@ class Meeting(Conversation):
         grounding = self.core.store.insert(label, *place, self.core.params.meeting_refcount)
         self.core.record(Grounded("meeting", self.peer, grounding))
 
-    def meeting_place(self) -> tuple[float, float] | None:
+    def _midpoint(self) -> tuple[float, float] | None:
         """The midpoint between this agent and its latest perception of the peer (LM-6)."""
         peer = self.core.peer_position(self.peer)
         if peer is None:

@@ -61,6 +61,29 @@ def test_meeting_gives_both_the_same_label_for_the_midpoint(seed: int, gap: floa
 
 
 @settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10**6), st.floats(0.5, 3.9))
+def test_meeting_place_survives_the_acceptor_driving_off(seed: int, gap: float) -> None:
+    """LM-6: the acceptance arrives after its sender has moved on; both still agree."""
+    rng = np.random.default_rng(seed)
+    bus = Bus(task_speed=0.5)
+    for i, x in ((1, 0.0), (2, gap)):
+        bus.add(
+            i,
+            ProtocolAgent(i, np.random.default_rng(seed + i)),
+            x,
+            0.0,
+            Frame.random(rng),
+            theta=float(rng.uniform(-3, 3)),
+        )
+    bus.run(0.1)
+    bus.place(1, 0.0, 0.0)  # the first step moved them: meet where the test says
+    bus.place(2, gap, 0.0)
+    bus.run(2.0)
+    shared = same_world_grounding(bus, 1, 2, tol=1e-9)
+    assert len(shared) == 1
+
+
+@settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10**6))
 def test_demonstration_teaches_the_grounding(seed: int) -> None:
     bus = make_bus([(0.0, 0.0), (4.5, 0.0)], seed, {"strategy": "none"})
