@@ -298,15 +298,15 @@ class RobotAgent:
                 self.follower.set_goal(self.grid, (x, y), target, now)
             return self.follower.command(self.grid, self._pose, now, cfg.max_speed, cfg.max_turn)
         peer = self._peers.get(request.peer) if request.peer is not None else None
-        target = peer if peer is not None else self._last_seen.get(request.peer or -1)
-        if target is None:
+        sought = peer if peer is not None else self._last_seen.get(request.peer or -1)
+        if sought is None:
             return None
-        distance = math.dist((x, y), target)
+        distance = math.dist((x, y), sought)
         if request.kind == "follow" and (distance > cfg.follow_distance or peer is None):
             # drive (around walls) toward where the peer is, or was last seen
             goal = self.follower.goal
-            if goal is None or math.dist(goal, target) > 0.3:
-                self.follower.set_goal(self.grid, (x, y), target, now)
+            if goal is None or math.dist(goal, sought) > 0.3:
+                self.follower.set_goal(self.grid, (x, y), sought, now)
             if peer is not None or not self.follower.arrived((x, y)):
                 v, w = self.follower.command(
                     self.grid, self._pose, now, cfg.max_speed, cfg.max_turn
@@ -314,7 +314,7 @@ class RobotAgent:
                 if peer is not None:  # keep the following distance
                     v *= min(1.0, (distance - cfg.follow_distance) / 0.5)
                 return (v, w)
-        return self._face(target, now)
+        return self._face(sought, now)
 
     def _heading_to_told(self) -> bool:
         return self.told_goal is not None and self._search_until == -math.inf
