@@ -1,0 +1,16 @@
+"""Command line of the determinism check: ``python -m sim.determinism``.
+
+Runs ``sim.repeatability.check_determinism`` (one scenario, twice, same seed) and
+exits 0 when the two runs are identical bit for bit, 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from .repeatability import main
+
+__all__ = ["main"]
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,20 @@
+"""The benchmark runs end to end and reports its figures (no wall-clock assertions)."""
+
+from __future__ import annotations
+
+import pytest
+
+from sim.bench import main, run_bench
+
+
+def test_bench_reports_figures() -> None:
+    result = run_bench(robots=4, seconds=5.0, layout="office_8", trace_memory=True)
+    assert result.simulated_seconds == pytest.approx(5.0)
+    assert result.real_time_factor > 0.0
+    assert result.peak_traced_mib > 0.0 and result.peak_rss_mib > 0.0
+
+
+def test_bench_command_prints_the_real_time_factor(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--robots", "2", "--seconds", "3", "--layout", "open_8"]) == 0
+    out = capsys.readouterr().out
+    assert "real-time factor" in out and "peak memory" in out
