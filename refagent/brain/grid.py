@@ -43,6 +43,7 @@ from enum import IntEnum
 import numpy as np
 import numpy.typing as npt
 
+from refagent.brain.beams import SUBCELLS, angle_bin, apex_margin, beam_template
 from refagent.brain.raster import inflate
 
 FloatArray = npt.NDArray[np.float64]
@@ -73,6 +74,9 @@ class GridConfig:
             (an update needing more raises ``ValueError``).
         beam_width: full opening angle of a sonar cone, radians (about 30 degrees).
         hit_thickness: radial thickness in metres of the arc marked occupied at an echo.
+        quantized_beams: take each beam's candidate cells from a precomputed cone
+            (refagent.brain.beams), several times faster than evaluating every cell of
+            its bounding box, with the same result.
         hit_width: opening angle, radians, of the part of that arc marked occupied (the
             beam's axis region; at most ``beam_width``): a narrower arc keeps door gaps
             open on the map.
@@ -95,6 +99,7 @@ class GridConfig:
     beam_width: float = math.radians(30.0)
     hit_thickness: float = 0.1
     hit_width: float = math.radians(20.0)
+    quantized_beams: bool = True
     free_clear_range: float | None = None
     sonar_offset: float = 0.0
     logodds_free: float = -0.4
@@ -341,7 +346,87 @@ class OccupancyGrid:
             if math.isnan(v) or v < 0:
                 raise ValueError(f"sonar range {k} must be >= 0 or None, got {value!r}")
             rng[k] = v
-        self._fuse_beams(x, y, theta, ang, rng, max_r, width)
+        if self.config.quantized_beams:
+            self._fuse_templates(x, y, theta, ang, rng, max_r, width)
+        else:
+            self._fuse_beams(x, y, theta, ang, rng, max_r, width)
+
+    def _fuse_templates(
+        self,
+        x: float,
+        y: float,
+        theta: float,
+        ang: FloatArray,
+        rng: FloatArray,
+        max_r: float,
+        width: float,
+    ) -> None:
+        """The evidence of `_fuse_beams`, with the candidate cells of each beam taken
+        from a precomputed cone (refagent.brain.beams) instead of its bounding box, then
+        classified on their exact geometry, all beams at once."""
+        cfg = self.config
+        res = cfg.resolution
+        half = width / 2.0
+        half_t = cfg.hit_thickness / 2.0
+        hit_half = min(half, cfg.hit_width / 2.0)
+        clear = max_r if cfg.free_clear_range is None else min(cfg.free_clear_range, max_r)
+        margin = apex_margin(res)
+        cells_i: list[IntArray] = []
+        cells_j: list[IntArray] = []
+        per_beam: list[tuple[float, float, float, float, float, float]] = []
+        counts: list[int] = []
+        for a, r in zip(ang.tolist(), rng.tolist(), strict=True):
+            phi = theta + a
+            sx = x + cfg.sonar_offset * math.cos(phi)
+            sy = y + cfg.sonar_offset * math.sin(phi)
+            ci, cj = math.floor(sx / res), math.floor(sy / res)
+            sub_i = min(SUBCELLS - 1, int((sx / res - ci) * SUBCELLS))
+            sub_j = min(SUBCELLS - 1, int((sy / res - cj) * SUBCELLS))
+            echo = r < max_r
+            reach = r + half_t if echo else clear
+            tpl = beam_template(angle_bin(phi), sub_i, sub_j, res, width, max_r + half_t)
+            n = int(np.searchsorted(tpl.dist, reach + margin, side="right"))
+            cells_i.append(tpl.di[:n] + ci)
+            cells_j.append(tpl.dj[:n] + cj)
+            counts.append(n)
+            # apex, axis, echo range (inf for none), end of the free part
+            per_beam.append(
+                (
+                    sx,
+                    sy,
+                    math.cos(phi),
+                    math.sin(phi),
+                    r if echo else math.inf,
+                    r - half_t if echo else clear,
+                )
+            )
+        all_i = np.concatenate(cells_i)
+        all_j = np.concatenate(cells_j)
+        if all_i.size == 0:
+            return
+        p = np.array(per_beam, dtype=np.float64).repeat(np.array(counts), axis=0)
+        dx = (all_i + 0.5) * res - p[:, 0]
+        dy = (all_j + 0.5) * res - p[:, 1]
+        dist = np.sqrt(dx * dx + dy * dy)
+        along = dx * p[:, 2] + dy * p[:, 3]
+        free = (along >= dist * math.cos(half)) & (dist < p[:, 5])
+        # only the arc near the axis gains occupancy (see `_fuse_beams`)
+        occ = (along >= dist * math.cos(hit_half)) & (np.abs(dist - p[:, 4]) <= half_t + 1e-9)
+        delta = np.where(free, cfg.logodds_free, 0.0) + np.where(occ, cfg.logodds_occupied, 0.0)
+        touched = delta != 0.0
+        if not touched.any():
+            return
+        ti, tj = all_i[touched], all_j[touched]
+        i_lo, i_hi = int(ti.min()), int(ti.max())
+        j_lo, j_hi = int(tj.min()), int(tj.max())
+        self.ensure_cells(int(all_i.min()), int(all_j.min()), int(all_i.max()), int(all_j.max()))
+        wnx, wny = i_hi - i_lo + 1, j_hi - j_lo + 1
+        flat = (ti - i_lo) * wny + (tj - j_lo)
+        total = np.bincount(flat, weights=delta[touched], minlength=wnx * wny)
+        ox, oy = i_lo - self._i0, j_lo - self._j0
+        window = self._lo[ox : ox + wnx, oy : oy + wny]
+        np.clip(window + total.reshape(wnx, wny), cfg.logodds_min, cfg.logodds_max, out=window)
+        self.version += 1
 
     def _fuse_beams(
         self,

@@ -37,7 +37,7 @@ from refagent.protocol import (
 )
 
 from .config import RobotConfig
-from .navigation import PathFollower, avoid, frontier_points, wrap
+from .navigation import PathFollower, avoid, frontier_points, steer, wrap
 
 __all__ = ["RobotAgent", "make_robot_agent"]
 
@@ -302,18 +302,20 @@ class RobotAgent:
         if sought is None:
             return None
         distance = math.dist((x, y), sought)
-        if request.kind == "follow" and (distance > cfg.follow_distance or peer is None):
-            # drive (around walls) toward where the peer is, or was last seen
-            goal = self.follower.goal
-            if goal is None or math.dist(goal, sought) > 0.3:
+        if request.kind == "follow" and peer is not None and distance > cfg.follow_distance:
+            # in sight: head straight for it (avoidance keeps it off walls), keeping the
+            # following distance
+            self.follower.clear()
+            v, w = steer(self._pose, peer, cfg.max_speed, cfg.max_turn)
+            return (v * min(1.0, (distance - cfg.follow_distance) / 0.5), w)
+        if request.kind == "follow" and peer is None:
+            # out of sight: plan around walls to where it was last seen
+            if self.follower.goal != sought:
                 self.follower.set_goal(self.grid, (x, y), sought, now)
-            if peer is not None or not self.follower.arrived((x, y)):
-                v, w = self.follower.command(
+            if not self.follower.arrived((x, y)):
+                return self.follower.command(
                     self.grid, self._pose, now, cfg.max_speed, cfg.max_turn
                 )
-                if peer is not None:  # keep the following distance
-                    v *= min(1.0, (distance - cfg.follow_distance) / 0.5)
-                return (v, w)
         return self._face(sought, now)
 
     def _heading_to_told(self) -> bool:

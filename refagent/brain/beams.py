@@ -1,0 +1,75 @@
+"""Precomputed sonar cones: the fast path of `OccupancyGrid.update_sonar`.
+
+Fusing a reading exactly means evaluating every cell of each beam's bounding box
+(`OccupancyGrid._fuse_beams`). Most of a box lies outside the cone, so this module
+precomputes, per direction bin (1 degree) and sub-cell position of the sensor (a 2 x 2
+lattice), the cells of a slightly widened cone, sorted by distance. A reading takes, for
+each beam, the prefix of its template up to the beam's reach and classifies those cells
+on their exact geometry (true apex, true axis), all beams at once. The widening covers
+the quantisation of apex and axis, so the candidates hold every cell of the exact cone
+and the result equals the exact update; a test holds them equal.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["ANGLE_BINS", "SUBCELLS", "BeamTemplate", "angle_bin", "apex_margin", "beam_template"]
+
+ANGLE_BINS = 360
+SUBCELLS = 2  # sub-positions of the apex per cell along each axis
+
+IntArray = npt.NDArray[np.int64]
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class BeamTemplate:
+    """Candidate cells of one quantised cone: offsets from the apex cell, and their
+    distance from the quantised apex, ascending."""
+
+    di: IntArray
+    dj: IntArray
+    dist: FloatArray
+
+
+def apex_margin(resolution: float) -> float:
+    """How far the quantised apex may lie from the true one, in metres."""
+    return resolution * math.sqrt(2.0) / (2 * SUBCELLS) + 1e-9
+
+
+def angle_bin(phi: float) -> int:
+    """The direction bin of angle `phi` (radians)."""
+    return int((phi % (2.0 * math.pi)) / (2.0 * math.pi) * ANGLE_BINS) % ANGLE_BINS
+
+
+@lru_cache(maxsize=4096)
+def beam_template(
+    angle_bin: int, sub_i: int, sub_j: int, resolution: float, beam_width: float, reach: float
+) -> BeamTemplate:
+    """The candidates of direction bin `angle_bin` with the apex at sub-position
+    (sub_i, sub_j) of its cell, out to `reach` metres from the apex."""
+    phi = (angle_bin + 0.5) * (2.0 * math.pi / ANGLE_BINS)
+    ax = (sub_i + 0.5) / SUBCELLS  # the quantised apex inside its cell, in cell units
+    ay = (sub_j + 0.5) / SUBCELLS
+    margin = apex_margin(resolution)
+    n = math.ceil((reach + margin) / resolution) + 1
+    offs = np.arange(-n, n + 1, dtype=np.int64)
+    di = np.repeat(offs, offs.size)
+    dj = np.tile(offs, offs.size)
+    dx = (di + 0.5 - ax) * resolution
+    dy = (dj + 0.5 - ay) * resolution
+    dist = np.hypot(dx, dy)
+    angle = np.abs((np.arctan2(dy, dx) - phi + math.pi) % (2.0 * math.pi) - math.pi)
+    # a cell of the true cone is at most half a bin plus the apex error's angle further
+    # off the quantised axis; cells nearer than the apex error may lie in any direction
+    slack = math.pi / ANGLE_BINS + np.arcsin(np.minimum(1.0, margin / np.maximum(dist, 1e-12)))
+    keep = (dist <= reach + margin) & (angle <= beam_width / 2.0 + slack)
+    keep[(di == 0) & (dj == 0)] = True  # the apex cell itself, whatever the angle
+    order = np.argsort(dist[keep], kind="stable")
+    return BeamTemplate(di[keep][order], dj[keep][order], dist[keep][order])

@@ -1,0 +1,101 @@
+"""Benchmark: the whole reference robot stack on 16 robots in the 11 x 11 m office.
+
+Each robot runs `refagent.robot.RobotAgent` (sonar mapping, quad-tree planning,
+behaviours, the label-at-meeting strategy and both protocols) inside the simulated
+world. Prints the real-time factor per CPU second (one core) and per wall-clock second,
+and how the CPU time splits between the agents and the world. The project's target is
+at least 100x real time.
+
+Run ``python -m sim.bench_stack`` (options: ``--robots``, ``--seconds``, ``--layout``,
+``--strategy``, ``--seed``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+import numpy as np
+
+from refagent.robot import STRATEGIES, make_robot_agent
+
+from .world import World
+
+__all__ = ["main", "run_stack_bench"]
+
+TARGET_REAL_TIME_FACTOR = 100.0
+
+
+class _Timed:
+    """Wraps an agent to add up the CPU time its steps take."""
+
+    def __init__(self, agent: Any, clock: list[float]) -> None:
+        self.agent = agent
+        self.clock = clock
+
+    def step(self, obs: dict[str, Any]) -> dict[str, Any]:
+        start = time.process_time()
+        action: dict[str, Any] = self.agent.step(obs)
+        self.clock[0] += time.process_time() - start
+        return action
+
+    def hook(self, request: dict[str, Any]) -> dict[str, Any]:
+        result: dict[str, Any] = self.agent.hook(request)
+        return result
+
+
+def run_stack_bench(
+    robots: int = 16,
+    seconds: float = 600.0,
+    layout: str = "office_11",
+    strategy: str = "label_at_meeting",
+    seed: int = 1,
+) -> dict[str, float]:
+    """Run the scenario once; returns the figures."""
+    world = World(layout, np.random.default_rng(seed))
+    agent_cpu = [0.0]
+
+    def factory(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> _Timed:
+        return _Timed(make_robot_agent(agent_id, rng, params), agent_cpu)
+
+    world.add_agents(factory, list(range(1, robots + 1)), {"strategy": strategy})
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    world.run(seconds)
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    return {
+        "robots": robots,
+        "seconds": seconds,
+        "wall": wall,
+        "cpu": cpu,
+        "agent_cpu": agent_cpu[0],
+        "cpu_factor": seconds / cpu,
+        "wall_factor": seconds / wall,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", type=int, default=16)
+    parser.add_argument("--seconds", type=float, default=600.0)
+    parser.add_argument("--layout", default="office_11")
+    parser.add_argument("--strategy", default="label_at_meeting", choices=STRATEGIES)
+    parser.add_argument("--seed", type=int, default=1)
+    args = parser.parse_args(argv)
+    r = run_stack_bench(args.robots, args.seconds, args.layout, args.strategy, args.seed)
+    verdict = "meets" if r["cpu_factor"] >= TARGET_REAL_TIME_FACTOR else "misses"
+    print(
+        f"{r['robots']:.0f} robots ({args.strategy}), {args.layout}, {r['seconds']:.0f} s "
+        f"simulated in {r['wall']:.1f} s wall, {r['cpu']:.1f} s CPU"
+    )
+    print(
+        f"real-time factor: {r['cpu_factor']:.1f}x per CPU second ({verdict} the "
+        f"{TARGET_REAL_TIME_FACTOR:.0f}x target); {r['wall_factor']:.1f}x by wall clock"
+    )
+    share = 100.0 * r["agent_cpu"] / r["cpu"]
+    print(f"CPU split: agents {share:.0f} %, world {100.0 - share:.0f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
