@@ -1,0 +1,74 @@
+"""The experiment runner: the paper's evaluation (section 14.5) as a command.
+
+- ``spec``: experiment files (TOML) naming the grid; presets in ``sim/presets/``.
+- ``trial``: one paired trial in the simulated world.
+- ``metrics``: improvement, confidence intervals, global consistency, density.
+- ``store``: the run's SQLite database, crash-safe and resumable.
+- ``execute``: local processes or a Dask cluster, with progress bars.
+- ``analysis``: from a store to per-trial, per-cell and grouped measures.
+- ``report``: figures (PNG, SVG) and a Markdown/HTML page.
+- ``bench``: wall time of one trial, or of a whole preset.
+
+Run ``python -m sim.experiment run quick``; see ``sim.experiment.__main__``.
+"""
+
+from .execute import DaskBackend, LocalBackend, RunSummary, run_experiment
+from .metrics import (
+    MERGE_DISTANCE,
+    Interval,
+    confidence_interval,
+    density,
+    global_consistency,
+    global_set,
+    improvement,
+    mean_time,
+    merge_places,
+)
+from .spec import (
+    CONTROL,
+    PRESET_DIR,
+    Cell,
+    ExperimentSpec,
+    SpecError,
+    TrialKey,
+    load_spec,
+    parse_spec,
+    preset_names,
+    world_config,
+)
+from .store import GridMismatchError, ResultStore, StoreError
+from .trial import LEARNT, Placement, TrialTask, placements, run_trial
+
+__all__ = [
+    "CONTROL",
+    "LEARNT",
+    "MERGE_DISTANCE",
+    "PRESET_DIR",
+    "Cell",
+    "DaskBackend",
+    "ExperimentSpec",
+    "GridMismatchError",
+    "Interval",
+    "LocalBackend",
+    "Placement",
+    "ResultStore",
+    "RunSummary",
+    "SpecError",
+    "StoreError",
+    "TrialKey",
+    "TrialTask",
+    "confidence_interval",
+    "density",
+    "global_consistency",
+    "global_set",
+    "improvement",
+    "load_spec",
+    "mean_time",
+    "merge_places",
+    "parse_spec",
+    "placements",
+    "preset_names",
+    "run_experiment",
+    "run_trial",
+    "world_config",
+]

@@ -1,0 +1,100 @@
+"""Command line: ``python -m sim.experiment run|report|bench ...``.
+
+- ``run EXPERIMENT [--out DIR] [--workers N] [--scheduler ADDRESS] [--no-progress]``:
+  run a preset (``quick``, ``paper``) or a TOML file; results go to DIR (default
+  ``runs/<name>``); an interrupted run resumes when started again; the report is
+  written at the end and its path printed.
+- ``report RUN_DIR``: write the figures and the report page of a run.
+- ``bench``: time trials on one core (see ``sim.experiment.bench``).
+
+Exit codes: 0 done, 1 some trials failed (rerun to retry them), 2 bad input,
+130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .spec import SpecError, load_spec
+from .store import StoreError
+
+__all__ = ["main"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m sim.experiment", description="The experiment runner."
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run an experiment grid (resumes an interrupted run)")
+    run.add_argument("experiment", help="a preset name (quick, paper) or a TOML file")
+    run.add_argument("--out", type=Path, default=None, help="run directory (runs/<name>)")
+    run.add_argument("--workers", type=int, default=None, help="local processes (all cores)")
+    run.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://...)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bars")
+    run.add_argument("--no-report", action="store_true", help="do not write the report")
+    rep = sub.add_parser("report", help="write the figures and report page of a run")
+    rep.add_argument("run_dir", type=Path)
+    bench = sub.add_parser("bench", help="time trials on one core")
+    bench.add_argument("rest", nargs=argparse.REMAINDER)
+    args = parser.parse_args(argv)
+
+    if args.command == "bench":
+        from .bench import main as bench_main
+
+        return bench_main(args.rest)
+    if args.command == "report":
+        from .report import write_report
+
+        try:
+            page = write_report(args.run_dir)
+        except StoreError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        print(f"report: {page}")
+        return 0
+
+    from .execute import run_experiment
+
+    try:
+        spec = load_spec(args.experiment)
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.workers is not None and args.workers < 1:
+        print("error: --workers must be at least 1", file=sys.stderr)
+        return 2
+    out = args.out or Path("runs") / spec.name
+    try:
+        summary = run_experiment(
+            spec, out, workers=args.workers, scheduler=args.scheduler,
+            show_progress=not args.no_progress,
+        )  # fmt: skip
+    except StoreError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: finished trials are stored in {out}; run again to resume",
+              file=sys.stderr)  # fmt: skip
+        return 130
+    print(
+        f"{summary.ran} trial(s) run, {summary.already_done} already stored, "
+        f"{len(summary.failed)} failed, of {summary.total}; results: {summary.database}"
+    )
+    if summary.code_changed:
+        print("warning: this run was resumed on changed sources (refagent/, sim/, spec/); "
+              "its trials mix two versions of the code", file=sys.stderr)  # fmt: skip
+    if summary.failed:
+        print("failed trials (run again to retry): " + ", ".join(summary.failed), file=sys.stderr)
+    if not args.no_report and summary.already_done + summary.ran > 0:
+        from .report import write_report
+
+        page = write_report(out)
+        print(f"report: {page}")
+    return 1 if summary.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,104 @@
+"""Benchmarks of the experiment runner.
+
+``python -m sim.experiment.bench trial [--robots 16] [--layout office_11]
+[--iterations 200] [--strategy label_at_meeting] [--seed 0]`` times one trial on one
+core (in this process) and prints the wall time; with fewer iterations than
+``--extrapolate-to`` (default 200) it also prints the time extrapolated linearly from
+the mean wall time per iteration, marked as an extrapolation. The issue's target for
+16 robots, 200 iterations, office 11x11: at most 15 minutes.
+
+``python -m sim.experiment.bench preset [quick] [--workers N]`` times a whole preset
+run end to end (into a temporary directory, report included) on every core; the
+target for ``quick`` is 5 minutes on a 2-core machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from .spec import Cell, TrialKey, load_spec
+from .trial import TrialTask, run_trial
+
+__all__ = ["main", "time_preset", "time_trial"]
+
+TRIAL_TARGET_SECONDS = 15 * 60.0
+QUICK_TARGET_SECONDS = 5 * 60.0
+
+
+def time_trial(
+    robots: int, layout: str, iterations: int, strategy: str, seed: int, give_up: float
+) -> tuple[float, list[float], dict[str, Any]]:
+    """Wall seconds of one trial and of each of its iterations, and its result."""
+    kind, arena = layout.rsplit("_", 1)
+    cell = Cell(strategy, "indexical", robots, int(arena), kind)
+    marks: list[float] = []
+    started = time.perf_counter()
+
+    def progress(_: str, done: int) -> None:
+        marks.append(time.perf_counter() - started)
+        print(f"  iteration {done}: {marks[-1]:.1f} s elapsed", file=sys.stderr, flush=True)
+
+    task = TrialTask(TrialKey(cell, seed), iterations, {"give_up_time": give_up})
+    result = run_trial(task, progress)
+    total = time.perf_counter() - started
+    per = [b - a for a, b in zip([0.0, *marks], marks, strict=False)]
+    return total, per, result
+
+
+def time_preset(name: str, workers: int | None) -> float:
+    """Wall seconds of a whole preset run, report included, in a fresh directory."""
+    from .execute import run_experiment
+    from .report import write_report
+
+    spec = load_spec(name)
+    with tempfile.TemporaryDirectory() as tmp:
+        started = time.perf_counter()
+        run_experiment(spec, Path(tmp) / spec.name, workers=workers, show_progress=True)
+        write_report(Path(tmp) / spec.name)
+        return time.perf_counter() - started
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sim.experiment.bench")
+    sub = parser.add_subparsers(dest="what", required=True)
+    trial = sub.add_parser("trial", help="time one trial on one core")
+    trial.add_argument("--robots", type=int, default=16)
+    trial.add_argument("--layout", default="office_11")
+    trial.add_argument("--iterations", type=int, default=200)
+    trial.add_argument("--extrapolate-to", type=int, default=200)
+    trial.add_argument("--strategy", default="label_at_meeting")
+    trial.add_argument("--seed", type=int, default=0)
+    trial.add_argument("--give-up", type=float, default=600.0)
+    preset = sub.add_parser("preset", help="time a whole preset run")
+    preset.add_argument("name", nargs="?", default="quick")
+    preset.add_argument("--workers", type=int, default=None)
+    args = parser.parse_args(argv)
+    if args.what == "preset":
+        seconds = time_preset(args.name, args.workers)
+        print(f"preset {args.name}: {seconds:.1f} s wall (target for quick: "
+              f"{QUICK_TARGET_SECONDS:.0f} s)")  # fmt: skip
+        return 0
+    total, per, result = time_trial(
+        args.robots, args.layout, args.iterations, args.strategy, args.seed, args.give_up
+    )
+    simulated = sum(it["duration"] for it in result["iterations"])
+    found = sum(r["found"] for r in result["robots"]) / max(1, len(result["robots"]))
+    print(f"trial: {args.robots} robots, {args.layout}, {args.strategy}, "
+          f"{args.iterations} iterations: {total:.1f} s wall on one core; "
+          f"{simulated:.0f} s simulated ({simulated / total:.1f}x real time), "
+          f"{100 * found:.0f} % of robot-iterations found the goal")  # fmt: skip
+    if args.iterations < args.extrapolate_to and per:
+        mean = sum(per) / len(per)
+        print(f"extrapolated to {args.extrapolate_to} iterations from {len(per)} measured "
+              f"(mean {mean:.1f} s per iteration): {mean * args.extrapolate_to / 60:.1f} min "
+              f"(target {TRIAL_TARGET_SECONDS / 60:.0f} min)")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,348 @@
+"""Experiment files: a TOML document naming the grid of trials, validated on load.
+
+An experiment file has top-level keys
+
+- ``name`` (text), ``description`` (text, optional);
+- ``iterations``: iterations per trial (the paper: 200);
+- ``seeds``: a list of integer seeds, or a count n meaning seeds 0..n-1;
+- ``control``: whether every configuration gets its control arm (default true);
+- ``[robot]``: overrides of the reference robot (``refagent.robot.RobotConfig`` keys,
+  e.g. ``give_up_time``, nested ``protocol`` / ``grid`` / ``planner`` tables);
+- ``[world]``: overrides of the simulated world (``sim.world.WorldConfig`` keys, with
+  nested tables ``robot``, ``sonar``, ``fiducial``, ``radio``, ``motion``, ``odometry``);
+- ``[[grid]]``: one or more blocks; each is the product of its lists ``strategies``,
+  ``references``, ``team_sizes``, ``arenas`` (metres: 8 or 11) and ``layouts`` (open,
+  office, split, hallway). The grid is the union of the blocks, so the paper's
+  "indexical everywhere, symbolic only in split" is two blocks.
+
+Every key is checked: an unknown key, a wrong type or a value not allowed raises
+``SpecError`` naming the key and the allowed values. The control arm of a
+configuration (team size, arena, layout) runs strategy "none" on the same start poses
+and goals as every treatment arm of that configuration and seed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, is_dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from refagent.robot import REFERENCES, STRATEGIES, RobotConfig, RobotConfigError
+from sim.layout import layout_names
+from sim.world import WorldConfig
+
+__all__ = [
+    "ARENAS",
+    "CONTROL",
+    "LAYOUT_KINDS",
+    "PRESET_DIR",
+    "Cell",
+    "ExperimentSpec",
+    "SpecError",
+    "TrialKey",
+    "load_spec",
+    "parse_spec",
+    "preset_names",
+    "world_config",
+]
+
+PRESET_DIR = Path(__file__).resolve().parent.parent / "presets"
+"""Directory of the preset experiment files (``sim/presets/<name>.toml``)."""
+
+CONTROL = "none"
+"""The strategy of the control arm: no groundings, no goal messages."""
+
+TREATMENT_STRATEGIES = tuple(s for s in STRATEGIES if s != CONTROL)
+ARENAS = (8, 11)
+LAYOUT_KINDS = ("open", "office", "split", "hallway")
+
+_TOP_KEYS = ("name", "description", "iterations", "seeds", "control", "robot", "world", "grid")
+_GRID_KEYS = ("strategies", "references", "team_sizes", "arenas", "layouts")
+_MAX_TEAM = 64
+
+
+class SpecError(ValueError):
+    """An experiment file is malformed; the message names the key and what is allowed."""
+
+
+@dataclass(frozen=True, order=True)
+class Cell:
+    """One configuration of the grid: an arm of a trial without its seed."""
+
+    strategy: str
+    reference: str
+    team_size: int
+    arena: int
+    layout: str
+
+    @property
+    def layout_name(self) -> str:
+        """The built-in layout file this cell runs in, e.g. ``office_11``."""
+        return f"{self.layout}_{self.arena}"
+
+    @property
+    def is_control(self) -> bool:
+        return self.strategy == CONTROL
+
+    @property
+    def configuration(self) -> tuple[int, int, str]:
+        """What the paired arms share: team size, arena and layout."""
+        return (self.team_size, self.arena, self.layout)
+
+    def control(self) -> Cell:
+        """The control cell paired with this one."""
+        return Cell(CONTROL, "indexical", self.team_size, self.arena, self.layout)
+
+    @property
+    def key(self) -> str:
+        """A stable text key, e.g. ``label_at_meeting/indexical/4/8/open``."""
+        return f"{self.strategy}/{self.reference}/{self.team_size}/{self.arena}/{self.layout}"
+
+
+@dataclass(frozen=True, order=True)
+class TrialKey:
+    """One trial: a cell and a seed."""
+
+    cell: Cell
+    seed: int
+
+    @property
+    def trial_id(self) -> str:
+        return f"{self.cell.key}/seed{self.seed}"
+
+
+@dataclass(frozen=True)
+class ExperimentSpec:
+    """A validated experiment: the grid of cells, iterations, seeds and overrides."""
+
+    name: str
+    description: str
+    iterations: int
+    seeds: tuple[int, ...]
+    control: bool
+    robot: Mapping[str, Any]
+    world: Mapping[str, Any]
+    cells: tuple[Cell, ...]
+    source: str = ""
+
+    @property
+    def give_up_time(self) -> float:
+        """Seconds after which a robot gives up an iteration (robot ``give_up_time``)."""
+        return RobotConfig.from_mapping(self.robot).give_up_time
+
+    def trials(self) -> list[TrialKey]:
+        """Every trial of the run, controls first, in a deterministic order."""
+        cells = sorted(set(self.cells), key=lambda c: (not c.is_control, c))
+        return [TrialKey(c, s) for c in cells for s in self.seeds]
+
+    def grid_document(self) -> dict[str, Any]:
+        """Everything that determines the results (not the name or description)."""
+        return {
+            "iterations": self.iterations,
+            "seeds": list(self.seeds),
+            "robot": _plain(self.robot),
+            "world": _plain(self.world),
+            "cells": [c.key for c in sorted(set(self.cells))],
+        }
+
+    def grid_hash(self) -> str:
+        text = json.dumps(self.grid_document(), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def with_(self, **changes: Any) -> ExperimentSpec:
+        return replace(self, **changes)
+
+
+def preset_names() -> list[str]:
+    """Names of the shipped presets."""
+    return sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
+
+
+def load_spec(name_or_path: str | Path) -> ExperimentSpec:
+    """Load a preset by name (``"quick"``) or an experiment file by path; validate it."""
+    path = Path(name_or_path)
+    if path.suffix != ".toml" and not path.exists():
+        candidate = PRESET_DIR / f"{name_or_path}.toml"
+        if not candidate.exists():
+            raise SpecError(
+                f"no preset named {str(name_or_path)!r} and no such file; "
+                f"presets: {preset_names()}"
+            )
+        path = candidate
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise SpecError(f"{path}: cannot read experiment file: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{path}: not valid TOML: {exc}") from None
+    try:
+        return parse_spec(data, default_name=path.stem, source=str(path))
+    except SpecError as exc:
+        raise SpecError(f"{path}: {exc}") from None
+
+
+def parse_spec(
+    data: Mapping[str, Any], default_name: str = "experiment", source: str = ""
+) -> ExperimentSpec:
+    """Validate plain data (a parsed TOML document) into an ExperimentSpec."""
+    _only(data, _TOP_KEYS, "experiment")
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not name or "/" in name:
+        raise SpecError(f"name must be a non-empty text without '/', got {name!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise SpecError("description must be text")
+    iterations = _positive_int(data.get("iterations"), "iterations")
+    seeds = _seeds(data.get("seeds"))
+    control = data.get("control", True)
+    if not isinstance(control, bool):
+        raise SpecError(f"control must be true or false, got {control!r}")
+    robot = _table(data.get("robot", {}), "robot")
+    for banned in ("strategy", "reference"):
+        if banned in robot:
+            raise SpecError(f"robot.{banned} is set by the grid; use the [[grid]] lists instead")
+    try:
+        RobotConfig.from_mapping(robot)
+    except RobotConfigError as exc:
+        raise SpecError(f"robot: {exc}") from None
+    world = _table(data.get("world", {}), "world")
+    world_config(world)  # validates
+    blocks = data.get("grid")
+    if not isinstance(blocks, list) or not blocks:
+        raise SpecError("grid must be one or more [[grid]] tables")
+    cells: list[Cell] = []
+    for index, block in enumerate(blocks):
+        cells.extend(_block(block, f"grid[{index}]"))
+    if control:
+        cells.extend(c.control() for c in list(cells))
+    unique = tuple(sorted(set(cells)))
+    return ExperimentSpec(
+        name, description, iterations, seeds, control, robot, world, unique, source
+    )
+
+
+def world_config(overrides: Mapping[str, Any]) -> WorldConfig:
+    """A WorldConfig with the given nested overrides; SpecError names a bad key."""
+    config: WorldConfig = _dataclass_from(WorldConfig(), overrides, "world")
+    return config
+
+
+# ---------------------------------------------------------------------- helpers
+
+
+def _block(block: Any, where: str) -> list[Cell]:
+    table = _table(block, where)
+    _only(table, _GRID_KEYS, where)
+    for key in _GRID_KEYS:
+        if key not in table:
+            raise SpecError(f"{where}.{key} is missing; a grid block needs {list(_GRID_KEYS)}")
+    strategies = _choices(table["strategies"], f"{where}.strategies", STRATEGIES)
+    references = _choices(table["references"], f"{where}.references", REFERENCES)
+    teams = _int_list(table["team_sizes"], f"{where}.team_sizes", 1, _MAX_TEAM)
+    arenas = _choices(table["arenas"], f"{where}.arenas", ARENAS)
+    layouts = _choices(table["layouts"], f"{where}.layouts", LAYOUT_KINDS)
+    available = set(layout_names())
+    out = []
+    for s in strategies:
+        for r in references:
+            for n in teams:
+                for a in arenas:
+                    for lay in layouts:
+                        cell = Cell(str(s), str(r), n, int(a), str(lay))
+                        if cell.layout_name not in available:
+                            raise SpecError(
+                                f"{where}: no layout file {cell.layout_name!r}; "
+                                f"built-in layouts: {sorted(available)}"
+                            )
+                        out.append(cell.control() if cell.is_control else cell)
+    return out
+
+
+def _only(table: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise SpecError(f"{where}: unknown key(s) {unknown}; allowed: {list(allowed)}")
+
+
+def _table(value: Any, where: str) -> dict[str, Any]:
+    if not isinstance(value, Mapping):
+        raise SpecError(f"{where} must be a table, got {type(value).__name__}")
+    return dict(value)
+
+
+def _positive_int(value: Any, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise SpecError(f"{where} must be a whole number of at least 1, got {value!r}")
+    return value
+
+
+def _seeds(value: Any) -> tuple[int, ...]:
+    if isinstance(value, int) and not isinstance(value, bool):
+        return tuple(range(_positive_int(value, "seeds")))
+    seeds = _int_list(value, "seeds", 0, 2**63 - 1)
+    if len(seeds) != len(value):
+        raise SpecError(f"seeds must not repeat, got {value}")
+    return tuple(seeds)
+
+
+def _int_list(value: Any, where: str, low: int, high: int) -> list[int]:
+    if not isinstance(value, list) or not value:
+        raise SpecError(f"{where} must be a non-empty list of whole numbers, got {value!r}")
+    for item in value:
+        if isinstance(item, bool) or not isinstance(item, int) or not low <= item <= high:
+            raise SpecError(f"{where}: {item!r} is not a whole number in {low}..{high}")
+    return list(dict.fromkeys(value))
+
+
+def _choices(value: Any, where: str, allowed: tuple[Any, ...]) -> list[Any]:
+    if not isinstance(value, list) or not value:
+        raise SpecError(f"{where} must be a non-empty list; allowed values: {list(allowed)}")
+    for item in value:
+        if isinstance(item, bool) or item not in allowed:
+            raise SpecError(f"{where}: {item!r} is not allowed; allowed values: {list(allowed)}")
+    return list(dict.fromkeys(value))
+
+
+def _dataclass_from(base: Any, overrides: Mapping[str, Any], where: str) -> Any:
+    """``base`` with fields replaced from ``overrides``, nested dataclasses by tables."""
+    names = {f.name: f for f in fields(base)}
+    changes: dict[str, Any] = {}
+    for key, value in overrides.items():
+        if key not in names:
+            raise SpecError(f"{where}: unknown key {key!r}; allowed: {sorted(names)}")
+        current = getattr(base, key)
+        if is_dataclass(current):
+            sub = f"{where}.{key}"
+            changes[key] = _dataclass_from(current, _table(value, sub), sub)
+            continue
+        if isinstance(current, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(current, int | float):
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            if ok and isinstance(current, int) and not isinstance(value, int):
+                ok = False
+            if ok and value < 0:
+                raise SpecError(f"{where}.{key} must be >= 0, got {value!r}")
+        else:
+            ok = isinstance(value, type(current))
+        if not ok:
+            raise SpecError(
+                f"{where}.{key} must be of type {type(current).__name__}, got {value!r}"
+            )
+        changes[key] = value
+    try:
+        return replace(base, **changes)
+    except (TypeError, ValueError) as exc:
+        raise SpecError(f"{where}: {exc}") from None
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in sorted(value.items())}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value

@@ -1,0 +1,249 @@
+"""One trial as in the paper (section 14.5), run in the simulated world.
+
+A trial is one arm (a cell of the grid) and one seed. It keeps one world and one team
+for all its iterations, so maps and groundings carry over (the private frames stay
+fixed, as the digest resolves). Each iteration:
+
+1. every robot is taken out and re-placed at its start pose, a fresh goal marker is
+   placed, and every agent gets the ``begin_iteration`` hook (PORT-12);
+2. the world runs until every robot found the goal or the give-up time has passed; a
+   robot that sees the goal leaves the arena for the rest of the iteration;
+3. per robot: time to the goal (the give-up time if it gave up), whether it found it,
+   and how it learnt where it was; per iteration: the deltas of the agents' counters
+   (messages by type, groundings made, conflicts by case) and the groundings held.
+
+Pairing: start poses and goals come from ``placements(layout, team, seed, iteration)``,
+a generator seeded by (seed, iteration) only, so the control arm and every treatment
+arm of a configuration run the same starts and goals, iteration by iteration. The
+world's and the agents' generators are seeded by the seed only (common random numbers
+across arms). The result is plain data (lists, dicts, numbers, bytes), so it pickles
+to any worker and back.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from refagent.robot import RobotAgent, make_robot_agent
+from sim.layout import Layout, load_layout
+from sim.world import World
+
+from .spec import Cell, TrialKey, world_config
+
+__all__ = [
+    "LEARNT",
+    "MAP_ROBOTS",
+    "Placement",
+    "TrialTask",
+    "placements",
+    "run_trial",
+]
+
+_PLACEMENT_STREAM = 2
+_WORLD_STREAM = 1
+_AGENT_STREAM = 3
+MAP_ROBOTS = 2
+"""How many robots' own maps a trial keeps at its end (for the Fig 14.2 analogue)."""
+
+LEARNT = ("found_itself", "told_and_reached", "told_not_reached", "not_learnt")
+"""How a robot learnt the goal in an iteration: it saw the goal without having been
+told; it was told by a peer and then reached it; it was told but gave up; it gave up
+without being told."""
+
+Progress = Callable[[str, int], None]
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Start poses (robot id -> world x, y, theta) and the goal of one iteration."""
+
+    poses: dict[int, tuple[float, float, float]]
+    goal: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class TrialTask:
+    """Everything a worker needs to run one trial: plain, picklable data."""
+
+    trial: TrialKey
+    iterations: int
+    robot: dict[str, Any] = field(default_factory=dict)
+    world: dict[str, Any] = field(default_factory=dict)
+
+
+def placements(
+    layout: Layout, team_size: int, seed: int, iteration: int, radius: float, separation: float
+) -> Placement:
+    """The start poses and goal of one iteration, independent of the arm.
+
+    Robots are drawn one by one from the layout's spawn regions, at least
+    ``separation`` apart; the goal is drawn from the same free space afterwards.
+    """
+    rng = np.random.default_rng([seed, _PLACEMENT_STREAM, iteration])
+    poses: dict[int, tuple[float, float, float]] = {}
+    for robot_id in range(1, team_size + 1):
+        for _ in range(1000):
+            x, y = layout.sample_free_point(rng, radius)
+            if all(math.hypot(x - p[0], y - p[1]) >= separation for p in poses.values()):
+                break
+        else:
+            raise ValueError(
+                f"{layout.name}: cannot place {team_size} robots {separation} m apart"
+            )
+        poses[robot_id] = (x, y, float(rng.uniform(-math.pi, math.pi)))
+    goal = layout.sample_free_point(rng, radius)
+    return Placement(poses, goal)
+
+
+def run_trial(task: TrialTask, progress: Progress | None = None) -> dict[str, Any]:
+    """Run one trial; returns its results as plain data (see the module docstring).
+
+    ``progress(trial_id, iterations_done)`` is called after every iteration.
+    """
+    cell: Cell = task.trial.cell
+    seed = task.trial.seed
+    trial_id = task.trial.trial_id
+    config = world_config(task.world)
+    layout = load_layout(cell.layout_name)
+    params = dict(task.robot)
+    params["strategy"] = cell.strategy
+    params["reference"] = cell.reference
+    give_up = float(params.get("give_up_time", 600.0))
+    world = World(layout, np.random.default_rng([seed, _WORLD_STREAM]), config)
+    agent_rngs = np.random.default_rng([seed, _AGENT_STREAM]).spawn(cell.team_size)
+    radius = config.robot.radius
+    ids = list(range(1, cell.team_size + 1))
+    first = placements(layout, cell.team_size, seed, 0, radius, config.spawn_separation)
+    agents: dict[int, RobotAgent] = {}
+    for robot_id, rng in zip(ids, agent_rngs, strict=True):
+        agents[robot_id] = make_robot_agent(robot_id, rng, params)
+        world.add_robot(robot_id, agents[robot_id], pose=first.poses[robot_id])
+
+    robot_rows: list[dict[str, Any]] = []
+    iteration_rows: list[dict[str, Any]] = []
+    steps_limit = round(give_up * config.control_rate)
+    for iteration in range(task.iterations):
+        place = first
+        if iteration > 0:
+            place = placements(
+                layout, cell.team_size, seed, iteration, radius, config.spawn_separation
+            )
+        for robot_id in world.active_ids:
+            world.remove_robot(robot_id)
+        for robot_id in ids:
+            world.place_robot(robot_id, place.poses[robot_id])
+            agents[robot_id].hook({"hook": "begin_iteration"})
+        world.place_goal(*place.goal)
+        before = {i: Counter(agents[i].stats) for i in ids}
+        start = world.step_index
+        found_at: dict[int, float] = {}
+        told_at: dict[int, float] = {}
+        while world.active_ids and world.step_index - start < steps_limit:
+            world.step()
+            elapsed = (world.step_index - start) / config.control_rate
+            for robot_id in world.active_ids:
+                agent = agents[robot_id]
+                if agent.told_at is not None and robot_id not in told_at:
+                    told_at[robot_id] = elapsed
+                if agent.found_goal:
+                    found_at[robot_id] = elapsed
+                    world.remove_robot(robot_id)
+        duration = (world.step_index - start) / config.control_rate
+        world.clear_goal()
+        delta: Counter[str] = Counter()
+        for robot_id in ids:
+            d = Counter(agents[robot_id].stats)
+            d.subtract(before[robot_id])
+            delta.update({k: v for k, v in d.items() if v})
+        for robot_id in ids:
+            found = robot_id in found_at
+            told = told_at.get(robot_id)
+            if found:
+                told_first = told is not None and told <= found_at[robot_id]
+                learnt = "told_and_reached" if told_first else "found_itself"
+            else:
+                learnt = "told_not_reached" if told is not None else "not_learnt"
+            sx, sy, st = place.poses[robot_id]
+            robot_rows.append(
+                {
+                    "iteration": iteration,
+                    "robot": robot_id,
+                    "time": found_at.get(robot_id, give_up),
+                    "found": found,
+                    "learnt": learnt,
+                    "told_at": told,
+                    "start_x": sx,
+                    "start_y": sy,
+                    "start_theta": st,
+                }
+            )
+        held = [len(agents[i].store) for i in ids]
+        iteration_rows.append(
+            {
+                "iteration": iteration,
+                "duration": duration,
+                "goal_x": place.goal[0],
+                "goal_y": place.goal[1],
+                "groundings_held": sum(held),
+                "groundings_mean": sum(held) / len(held),
+                "made": sum(v for k, v in delta.items() if k.startswith("grounded_")),
+                "meetings": delta.get("grounded_meeting", 0) // 2,
+                "meeting_invitations": delta.get("sent_LABEL_MEETING_START", 0),
+                "demonstrations": delta.get("sent_THIS_IS_LOC", 0),
+                "demonstration_invitations": delta.get("sent_DEMO_LOC", 0),
+                "conflicts": {k[5:]: v for k, v in sorted(delta.items()) if k.startswith("case_")},
+                "stats": dict(sorted(delta.items())),
+            }
+        )
+        if progress is not None:
+            progress(trial_id, iteration + 1)
+
+    groundings = []
+    for robot_id in ids:
+        frame = world.frame(robot_id)
+        for g in agents[robot_id].store:
+            wx, wy = frame.to_world(g.x, g.y)
+            groundings.append(
+                {
+                    "robot": robot_id,
+                    "label": g.label,
+                    "x": wx,
+                    "y": wy,
+                    "own_x": g.x,
+                    "own_y": g.y,
+                    "refcount": g.refcount,
+                }
+            )
+    maps = []
+    for robot_id in ids[:MAP_ROBOTS]:
+        grid = agents[robot_id].grid
+        states = np.ascontiguousarray(grid.states(), dtype=np.int8)
+        frame = world.frame(robot_id)
+        maps.append(
+            {
+                "robot": robot_id,
+                "shape": list(states.shape),
+                "states": zlib.compress(states.tobytes()),
+                "origin_cell": list(grid.origin_cell),
+                "resolution": grid.resolution,
+                "frame": [frame.ox, frame.oy, frame.phi],
+            }
+        )
+    return {
+        "trial_id": trial_id,
+        "cell": cell.key,
+        "seed": seed,
+        "iterations": iteration_rows,
+        "robots": robot_rows,
+        "groundings": groundings,
+        "maps": maps,
+        "dropped_messages": sum(world.dropped_messages.values()),
+        "invalid_actions": sum(world.invalid_actions.values()),
+    }

@@ -1,0 +1,117 @@
+"""The report renders its figures and page; the command line runs and reports."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+from exp_testkit import write_tiny
+
+from sim.experiment.__main__ import main
+from sim.experiment.analysis import analyse
+from sim.experiment.report import claims, write_report
+from sim.experiment.store import ResultStore
+
+FIGURES = ("improvement_8", "consistency_8", "density_8", "learning_curves", "maps")
+
+
+def test_report_writes_figures_and_page(finished_run: Path, tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    shutil.copytree(finished_run, run)
+    page = write_report(run)
+    assert page == run / "report" / "report.md"
+    for name in FIGURES:
+        assert (run / "report" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert b"<svg" in (run / "report" / f"{name}.svg").read_bytes()[:2000]
+    text = page.read_text()
+    assert "## The paper's claims" in text
+    assert "| improvement rises with team size up to 8 robots | not tested |" in text
+    for name in FIGURES:
+        assert f"]({name}.png)" in text
+    html = (run / "report" / "report.html").read_text()
+    assert html.startswith("<!doctype html>") and "maps.png" in html
+
+
+def test_claims_cover_the_result_shape(finished_run: Path) -> None:
+    with ResultStore(finished_run / "results.sqlite") as store:
+        table = claims(analyse(store))
+    assert len(table) == 9
+    assert all(verdict in ("held", "not held", "not tested") for _, verdict, _ in table)
+    first = table[0]
+    assert first[0].startswith("grounded goal communication") and first[1] != "not tested"
+
+
+def test_command_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "no_such_preset"]) == 2
+    assert "no preset named" in capsys.readouterr().err
+    spec = write_tiny(tmp_path, iterations=1, seeds=1, give_up=10.0)
+    out = tmp_path / "out"
+    code = main(["run", str(spec), "--out", str(out), "--workers", "1", "--no-progress"])
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert f"report: {out / 'report' / 'report.md'}" in printed
+    assert main(["report", str(out)]) == 0
+    assert main(["report", str(tmp_path / "nothing")]) == 2
+
+
+def _result(cell: str, seed: int, time: float, places: int) -> dict:
+    """A hand-made trial result: 2 robots, 1 iteration, every robot ``time`` seconds,
+    both robots holding ``places`` groundings 2 m apart with the same labels."""
+    robots = [
+        {"iteration": 0, "robot": r, "time": time, "found": True, "learnt": "found_itself",
+         "told_at": None, "start_x": 1.0, "start_y": 1.0, "start_theta": 0.0}
+        for r in (1, 2)
+    ]  # fmt: skip
+    iteration = {
+        "iteration": 0, "duration": time, "goal_x": 2.0, "goal_y": 2.0,
+        "groundings_held": 2 * places, "groundings_mean": float(places), "made": 2 * places,
+        "meetings": 0, "meeting_invitations": 0, "demonstrations": 0,
+        "demonstration_invitations": 0, "conflicts": {}, "stats": {},
+    }  # fmt: skip
+    groundings = [
+        {"robot": r, "label": 100 + k, "x": 2.0 * k, "y": 0.5, "own_x": 0.0, "own_y": 0.0,
+         "refcount": 2}
+        for r in (1, 2) for k in range(places)
+    ]  # fmt: skip
+    return {"trial_id": f"{cell}/seed{seed}", "cell": cell, "seed": seed,
+            "iterations": [iteration], "robots": robots, "groundings": groundings,
+            "maps": [], "dropped_messages": 0, "invalid_actions": 0}  # fmt: skip
+
+
+def test_claims_on_hand_made_results(tmp_path: Path) -> None:
+    from sim.experiment import parse_spec
+
+    block = {"strategies": ["label_at_meeting", "spatial_entropy", "environment_feature"],
+             "references": ["indexical"], "team_sizes": [2, 4, 8, 16], "arenas": [11],
+             "layouts": ["split"]}  # fmt: skip
+    symbolic = dict(block, references=["symbolic"])
+    spec = parse_spec({"iterations": 1, "seeds": [0, 1], "grid": [block, symbolic]})
+    strength = {"label_at_meeting": 0.3, "spatial_entropy": 0.2, "environment_feature": 0.1}
+    team_gain = {2: 0.5, 4: 0.8, 8: 1.0, 16: 0.9}
+    with ResultStore(tmp_path / "results.sqlite", spec) as store:
+        for trial in spec.trials():
+            c = trial.cell
+            if c.is_control:
+                store.write_trial(_result(c.key, trial.seed, 100.0, 0))
+                continue
+            gain = strength[c.strategy] * team_gain[c.team_size]
+            if c.reference == "symbolic":  # environment feature best, the others as indexical
+                gain = 0.5 if c.strategy == "environment_feature" else gain
+            places = {"spatial_entropy": 6, "label_at_meeting": 3, "environment_feature": 2}
+            store.write_trial(_result(c.key, trial.seed, 100.0 * (1 - gain) + trial.seed,
+                                      places[c.strategy]))  # fmt: skip
+        data = analyse(store)
+    table = {claim: (verdict, evidence) for claim, verdict, evidence in claims(data)}
+    assert all(v == "held" for v, _ in table.values()), table
+    cell = next(c for c in data.cells if c.strategy == "label_at_meeting"
+                and c.team_size == 8 and c.reference == "indexical")  # fmt: skip
+    summary = data.cells[cell]
+    # per seed: 100 * (100 - (70 + seed)) / 100 -> 30 and 29; density 3 places
+    assert summary.improvement.mean == pytest.approx(29.5)
+    assert summary.improvement.half_width == pytest.approx(12.706 * 0.5, rel=1e-4)  # sd 1/sqrt2
+    # two of the team of 8 hold the whole global set: the others count 0
+    assert summary.consistency.mean == pytest.approx(2 / 8)
+    assert summary.density.mean == 3
+    page = write_report(tmp_path)
+    assert "split_symbolic_11.png" in page.read_text()
