@@ -498,6 +498,7 @@ class World:
                 "angles": list(self._sonar_angles),
                 "ranges": list(ranges),
                 "max_range": self.config.sonar.max_range,
+                "offset": self.config.robot.radius,  # ranges are from the body (PORT-5)
             }
         inbox, robot.inbox = robot.inbox, []
         status = current.status

@@ -309,6 +309,7 @@ class OccupancyGrid:
         ranges: Sequence[float | None],
         max_range: float,
         beam_width: float | None = None,
+        offset: float | None = None,
     ) -> None:
         """Fuse one reading of a sonar ring taken at ``pose`` = ``(x, y, theta)``.
 
@@ -316,8 +317,9 @@ class OccupancyGrid:
         ``ranges`` one range per transducer in metres or ``None`` for no echo (a range at
         or beyond ``max_range`` also counts as no echo). All beams are processed at once
         as numpy arrays of shape (beams, cells along x, cells along y) over each beam's own
-        bounding box; nothing loops over cells. ``beam_width`` (radians) overrides the
-        configured cone width for this reading. Raises ``ValueError`` on a non-finite
+        bounding box; nothing loops over cells. ``beam_width`` (radians) and ``offset``
+        (metres from the robot's centre to the transducers) override the configured cone
+        width and ``sonar_offset`` for this reading. Raises ``ValueError`` on a non-finite
         pose, mismatched lengths, a negative or NaN range, or a bad ``max_range`` or
         ``beam_width``.
         """
@@ -334,6 +336,9 @@ class OccupancyGrid:
         width = self.config.beam_width if beam_width is None else _finite("beam_width", beam_width)
         if not 0 < width < math.pi:
             raise ValueError(f"beam_width must be in (0, pi), got {beam_width!r}")
+        mount = self.config.sonar_offset if offset is None else _finite("offset", offset)
+        if mount < 0:
+            raise ValueError(f"offset must be >= 0, got {offset!r}")
         if len(angles) == 0:
             return
         ang = np.array([_finite("sonar angle", a) for a in angles], dtype=np.float64)
@@ -347,9 +352,9 @@ class OccupancyGrid:
                 raise ValueError(f"sonar range {k} must be >= 0 or None, got {value!r}")
             rng[k] = v
         if self.config.quantized_beams:
-            self._fuse_templates(x, y, theta, ang, rng, max_r, width)
+            self._fuse_templates(x, y, theta, ang, rng, max_r, width, mount)
         else:
-            self._fuse_beams(x, y, theta, ang, rng, max_r, width)
+            self._fuse_beams(x, y, theta, ang, rng, max_r, width, mount)
 
     def _fuse_templates(
         self,
@@ -360,6 +365,7 @@ class OccupancyGrid:
         rng: FloatArray,
         max_r: float,
         width: float,
+        mount: float,
     ) -> None:
         """The evidence of `_fuse_beams`, with the candidate cells of each beam taken
         from a precomputed cone (refagent.brain.beams) instead of its bounding box, then
@@ -377,8 +383,8 @@ class OccupancyGrid:
         counts: list[int] = []
         for a, r in zip(ang.tolist(), rng.tolist(), strict=True):
             phi = theta + a
-            sx = x + cfg.sonar_offset * math.cos(phi)
-            sy = y + cfg.sonar_offset * math.sin(phi)
+            sx = x + mount * math.cos(phi)
+            sy = y + mount * math.sin(phi)
             ci, cj = math.floor(sx / res), math.floor(sy / res)
             sub_i = min(SUBCELLS - 1, int((sx / res - ci) * SUBCELLS))
             sub_j = min(SUBCELLS - 1, int((sy / res - cj) * SUBCELLS))
@@ -437,6 +443,7 @@ class OccupancyGrid:
         rng: FloatArray,
         max_r: float,
         width: float,
+        mount: float,
     ) -> None:
         cfg = self.config
         res = cfg.resolution
@@ -449,8 +456,8 @@ class OccupancyGrid:
         reach = np.where(echo, r + half_t, clear)
         free_to = np.where(echo, r - half_t, clear)
         phi = theta + ang
-        sx = x + cfg.sonar_offset * np.cos(phi)
-        sy = y + cfg.sonar_offset * np.sin(phi)
+        sx = x + mount * np.cos(phi)
+        sy = y + mount * np.sin(phi)
 
         # bounding box of each cone sector: its apex, the two arc ends, and the arc's
         # extreme points along the axes when the arc contains an axis direction

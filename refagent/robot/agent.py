@@ -148,10 +148,12 @@ class RobotAgent:
         if sonar is None or now - self._last_map < self.config.map_period:
             return
         self._last_map = now
+        offset = float(sonar.get("offset", 0.0))
         angles, ranges = [], []
         for a, r in zip(sonar["angles"], sonar["ranges"], strict=True):
             if r is not None and self._peers:
-                ex, ey = x + r * math.cos(theta + a), y + r * math.sin(theta + a)
+                reach = offset + r
+                ex, ey = x + reach * math.cos(theta + a), y + reach * math.sin(theta + a)
                 if any(
                     math.dist((ex, ey), p) <= self.config.peer_echo_radius
                     for p in self._peers.values()
@@ -159,7 +161,7 @@ class RobotAgent:
                     continue  # the echo of another robot is not part of the map
             angles.append(a)
             ranges.append(r)
-        self.grid.update_sonar(self._pose, angles, ranges, float(sonar["max_range"]))
+        self.grid.update_sonar(self._pose, angles, ranges, float(sonar["max_range"]), offset=offset)
         self.grid.mark_free_disk(x, y, self.config.robot_radius)
 
     def _see_markers(self, markers: list[Mapping[str, Any]], now: float) -> None:

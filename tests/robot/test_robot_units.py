@@ -83,7 +83,7 @@ def test_robot_answers_the_port() -> None:
         "pose": {"x": 0.0, "y": 0.0, "theta": 0.0},
         "peers": [{"id": 2, "x": 3.0, "y": 0.0}],
         "markers": [],
-        "sonar": {"angles": angles, "ranges": [2.0] * 8, "max_range": 5.0},
+        "sonar": {"angles": angles, "ranges": [2.0] * 8, "max_range": 5.0, "offset": 0.2},
         "messages": [],
         "motion": {"status": "idle"},
     }
