@@ -37,7 +37,7 @@ from refagent.protocol import (
 )
 
 from .config import RobotConfig
-from .navigation import PathFollower, avoid, frontier_points, steer, wrap
+from .navigation import Coverage, PathFollower, avoid, frontier_points, steer, wrap
 
 __all__ = ["RobotAgent", "make_robot_agent"]
 
@@ -75,6 +75,7 @@ class RobotAgent:
         self._blocked_since: float | None = None
         self._escape_until = -math.inf
         self._escape_turn = 1.0
+        self.coverage = Coverage(sight=self.config.goal_sight)
         self.begin_iteration()
 
     @property
@@ -91,6 +92,7 @@ class RobotAgent:
         self._search_point: Point | None = None
         self.follower.clear()
         self._explore_target = None
+        self.coverage.reset()  # the goal is somewhere new
 
     # ---- the port ------------------------------------------------------------
     def step(self, obs: Mapping[str, Any]) -> dict[str, Any]:
@@ -100,6 +102,7 @@ class RobotAgent:
         if self.iteration_start is None:
             self.iteration_start = now
         self._peers = {int(p["id"]): (float(p["x"]), float(p["y"])) for p in obs["peers"]}
+        self.coverage.visit(self._pose[0], self._pose[1])
         self._last_seen.update(self._peers)
         self._map(obs.get("sonar"), now)
         core = self.core
@@ -366,38 +369,45 @@ class RobotAgent:
             or self.follower.arrived(position)
             or self.follower.unreachable
             or stale
+            or self._target_searched()
         ):
             self._choose_explore_target(now)
         if self._explore_target is None:
             return (0.0, cfg.max_turn)  # nothing to aim for yet: look around
         return self.follower.command(self.grid, self._pose, now, cfg.max_speed, cfg.max_turn)
 
+    def _target_searched(self) -> bool:
+        target = self._explore_target
+        if target is None:
+            return False
+        c = self.coverage.cell
+        return (math.floor(target[0] / c), math.floor(target[1] / c)) in self.coverage.seen
+
     def _choose_explore_target(self, now: float) -> None:
+        """The next place to search: a coarse cell not looked at yet, or the frontier of
+        the map (beyond it lies space not even mapped); the nearest few, one drawn at
+        random so that robots spread out. Once everything is searched, start again."""
         position = self._pose[:2]
         self._failed_targets = [(t, p) for t, p in self._failed_targets if now - t < 30.0]
-        points = frontier_points(self.grid)
-        if len(points):
-            d = np.hypot(points[:, 0] - position[0], points[:, 1] - position[1])
-            keep = d >= 1.0
-            for _, p in self._failed_targets:
-                keep &= np.hypot(points[:, 0] - p[0], points[:, 1] - p[1]) > 1.0
-            points, d = points[keep], d[keep]
-        if len(points):
-            # the nearest few, one drawn at random, so that robots spread out
-            order = np.argsort(d, kind="stable")[:8]
-            candidates = [(float(points[i, 0]), float(points[i, 1])) for i in order]
-        else:
-            free = self.grid.states() == 1
-            ix, iy = np.nonzero(free)
-            if ix.size == 0:
-                self._explore_target = None
-                return
-            i0, j0 = self.grid.origin_cell
-            pick = self.rng.integers(0, ix.size, size=3)
-            res = self.grid.resolution
-            candidates = [
-                (float((ix[k] + i0 + 0.5) * res), float((iy[k] + j0 + 0.5) * res)) for k in pick
-            ]
+        points = np.concatenate(
+            (self.coverage.unsearched_targets(self.grid), frontier_points(self.grid))
+        )
+        if len(points) == 0 and self.coverage.seen:
+            self.coverage.reset()
+            points = self.coverage.unsearched_targets(self.grid)
+        if len(points) == 0:
+            self._explore_target = None
+            return
+        d = np.hypot(points[:, 0] - position[0], points[:, 1] - position[1])
+        keep = d >= 0.5
+        for _, p in self._failed_targets:
+            keep &= np.hypot(points[:, 0] - p[0], points[:, 1] - p[1]) > 1.0
+        points, d = points[keep], d[keep]
+        if len(points) == 0:
+            self._explore_target = None
+            return
+        order = np.argsort(d, kind="stable")[:8]
+        candidates = [(float(points[i, 0]), float(points[i, 1])) for i in order]
         start = int(self.rng.integers(0, len(candidates)))
         for k in range(min(3, len(candidates))):
             target = candidates[(start + k) % len(candidates)]

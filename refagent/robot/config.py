@@ -49,6 +49,8 @@ class RobotConfig:
         follow_distance: how far behind a demonstrator the follower keeps, m.
         tow_distance: a demonstrator drives on only while it sees its follower this
             close, and waits for it otherwise, m.
+        goal_sight: how close the goal must be to be seen, m (the world's laser reads the
+            goal marker within 1 m); the search counts a spot as looked at from this close.
         goal_search_radius: around a heard goal, search points are drawn this far, m.
         goal_search_time: seconds spent searching around a heard goal.
         replan_period: seconds between checks of the current path and exploration target.
@@ -71,6 +73,7 @@ class RobotConfig:
     waypoint_tolerance: float = 0.15
     follow_distance: float = 1.0
     tow_distance: float = 2.5
+    goal_sight: float = 1.0
     goal_search_radius: float = 2.0
     goal_search_time: float = 60.0
     replan_period: float = 3.0

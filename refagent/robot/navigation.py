@@ -132,3 +132,57 @@ class PathFollower:
                 return (0.0, 0.0)
             self.path = list(path[1:]) or [self.goal]
         return steer(pose, self.path[0], max_v, max_w)
+
+
+class Coverage:
+    """Where the robot has already looked for the goal: coarse cells whose whole area it
+    has passed close enough to see (the goal is seen only a metre or so away), so that
+    the search goes where it has not looked rather than where it has not mapped: sonar
+    maps a room long before the robot has been near every spot of it."""
+
+    def __init__(self, cell: float = 0.5, sight: float = 1.0) -> None:
+        self.cell = cell
+        # a cell is searched once the robot passed this close to its centre: then every
+        # point of the cell was within `sight`
+        self.reach = max(0.0, sight - cell * math.sqrt(0.5))
+        self.seen: set[tuple[int, int]] = set()
+        self._last: Point | None = None
+
+    def reset(self) -> None:
+        self.seen.clear()
+        self._last = None
+
+    def visit(self, x: float, y: float) -> None:
+        if self._last is not None and math.dist(self._last, (x, y)) < 0.2:
+            return
+        self._last = (x, y)
+        c, reach = self.cell, self.reach
+        for i in range(math.floor((x - reach) / c), math.floor((x + reach) / c) + 1):
+            for j in range(math.floor((y - reach) / c), math.floor((y + reach) / c) + 1):
+                if math.hypot((i + 0.5) * c - x, (j + 0.5) * c - y) <= reach:
+                    self.seen.add((i, j))
+
+    def unsearched_targets(self, grid: OccupancyGrid) -> np.ndarray:
+        """One free map point in each coarse cell not searched yet (metres)."""
+        ix, iy = np.nonzero(grid.states() == CellState.FREE)
+        if ix.size == 0:
+            return np.empty((0, 2))
+        i0, j0 = grid.origin_cell
+        res = grid.resolution
+        xs = (ix + i0 + 0.5) * res
+        ys = (iy + j0 + 0.5) * res
+        ci = np.floor(xs / self.cell).astype(np.int64)
+        cj = np.floor(ys / self.cell).astype(np.int64)
+        # the free point nearest each coarse cell's centre stands for the cell
+        d = np.hypot(xs - (ci + 0.5) * self.cell, ys - (cj + 0.5) * self.cell)
+        order = np.lexsort((d, cj, ci))
+        keys = ci[order] * 1_000_003 + cj[order]
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = keys[1:] != keys[:-1]
+        pick = order[first]
+        unseen = np.array(
+            [(int(a), int(b)) not in self.seen for a, b in zip(ci[pick], cj[pick], strict=True)],
+            dtype=bool,
+        )
+        pick = pick[unseen]
+        return np.stack((xs[pick], ys[pick]), axis=1)
