@@ -74,6 +74,9 @@ class GridConfig:
             (an update needing more raises ``ValueError``).
         beam_width: full opening angle of a sonar cone, radians (about 30 degrees).
         hit_thickness: radial thickness in metres of the arc marked occupied at an echo.
+        free_width: opening angle, radians, of the part of the cone cleared short of an
+            echo (at most ``beam_width``): an echo is the nearest return somewhere in
+            the cone, so its edges are not trusted to be clear.
         quantized_beams: take each beam's candidate cells from a precomputed cone
             (refagent.brain.beams), several times faster than evaluating every cell of
             its bounding box, with the same result.
@@ -99,6 +102,7 @@ class GridConfig:
     beam_width: float = math.radians(30.0)
     hit_thickness: float = 0.1
     hit_width: float = math.radians(20.0)
+    free_width: float = math.radians(20.0)
     quantized_beams: bool = True
     free_clear_range: float | None = None
     sonar_offset: float = 0.0
@@ -118,6 +122,7 @@ class GridConfig:
         positive("growth_rate", self.growth_rate)
         positive("hit_thickness", self.hit_thickness)
         positive("hit_width", self.hit_width)
+        positive("free_width", self.free_width)
         if not 0 < self.beam_width < math.pi:
             raise ValueError(f"GridConfig.beam_width must be in (0, pi), got {self.beam_width!r}")
         if self.initial_half_cells < 1:
@@ -415,7 +420,8 @@ class OccupancyGrid:
         dy = (all_j + 0.5) * res - p[:, 1]
         dist = np.sqrt(dx * dx + dy * dy)
         along = dx * p[:, 2] + dy * p[:, 3]
-        free = (along >= dist * math.cos(half)) & (dist < p[:, 5])
+        free_half = min(half, cfg.free_width / 2.0)
+        free = (along >= dist * math.cos(free_half)) & (dist < p[:, 5])
         # only the arc near the axis gains occupancy (see `_fuse_beams`)
         occ = (along >= dist * math.cos(hit_half)) & (np.abs(dist - p[:, 4]) <= half_t + 1e-9)
         delta = np.where(free, cfg.logodds_free, 0.0) + np.where(occ, cfg.logodds_occupied, 0.0)
@@ -489,8 +495,10 @@ class OccupancyGrid:
         dy = ((cj + 0.5) * res - sy[:, None])[:, None, :]  # (K, 1, h)
         dist = np.sqrt(dx * dx + dy * dy)  # (K, w, h)
         along = dx * np.cos(phi)[:, None, None] + dy * np.sin(phi)[:, None, None]
-        cone = along >= dist * math.cos(half)
-        free = cone & (dist < free_to[:, None, None])
+        # only the beam's middle is trusted to be clear short of the echo: near the
+        # cone's edges something closer may have been missed
+        free_cone = along >= dist * math.cos(min(half, cfg.free_width / 2.0))
+        free = free_cone & (dist < free_to[:, None, None])
         # The echo came from somewhere on the arc, most likely near its axis: marking the
         # whole 30-degree arc would paint door gaps shut, so only a narrower arc gains
         # occupancy, while the whole cone short of the echo is cleared.
