@@ -3,7 +3,12 @@
 The suite drives agents through the agent port (spec/port.md), in process or as a
 subprocess speaking NDJSON, inside an abstract harness world in virtual time, and
 records a message trace of everything that happens. It reads spec/ through
-`groundspec` only and never imports the reference agent.
+`groundspec` only and never imports the reference agent (the quality set's agents,
+`conformance.quality.agents`, are reached only through their manifest).
+
+Use it from any pytest: `conformance.check_agent(my_factory)` runs the suite in process
+and raises `ConformanceFailure` with a summary unless every case passes; from a shell:
+`python -m conformance run --agent "<command>"` (see `python -m conformance --help`).
 """
 
 from conformance.adapters import (
@@ -15,6 +20,8 @@ from conformance.adapters import (
     in_process,
     load_factory,
 )
+from conformance.cases import CASES, Case, clause_anchor, select_cases
+from conformance.checks import Checker, Violation
 from conformance.errors import (
     AdapterError,
     AgentCrashed,
@@ -35,6 +42,19 @@ from conformance.exit_codes import (
     EXIT_VIOLATION,
 )
 from conformance.harness import Frame, HarnessWorld, InFlight, WorldGrounding
+from conformance.machines import MachineModel, load_machines, spec_parameters
+from conformance.monitor import AgentMonitor, MonitorFailure
+from conformance.report import to_index, to_junit, to_markdown, write_reports
+from conformance.runner import (
+    CaseFailure,
+    CaseResult,
+    ConformanceFailure,
+    SuiteResult,
+    check_agent,
+    read_known_failing,
+    run_suite,
+)
+from conformance.scheduler import RunConfig, ViolationFound, chaos_machine, convergence_test
 from conformance.schemas import (
     cached_port_problems,
     frame_problems,
@@ -43,10 +63,16 @@ from conformance.schemas import (
     port_problems,
 )
 from conformance.smoke import SmokeCheck, SmokeReport, minimal_observation, smoke
-from conformance.stdio import SubprocessHandle, subprocess_factory
+from conformance.stdio import (
+    PooledSubprocessFactory,
+    ProcessPool,
+    SubprocessHandle,
+    subprocess_factory,
+)
 from conformance.trace import Trace, TraceEvent, describe_message
 
 __all__ = [
+    "CASES",
     "EXIT_ADAPTER_ERROR",
     "EXIT_INCONCLUSIVE",
     "EXIT_OK",
@@ -60,31 +86,58 @@ __all__ = [
     "AgentHandle",
     "AgentHung",
     "AgentLineTooLong",
+    "AgentMonitor",
     "AgentNotJson",
     "AgentSchemaInvalid",
     "AgentWrongFrame",
+    "Case",
+    "CaseFailure",
+    "CaseResult",
+    "Checker",
+    "ConformanceFailure",
     "Frame",
     "HandleFactory",
     "HandshakeError",
     "HarnessWorld",
     "InFlight",
     "InProcessHandle",
+    "MachineModel",
+    "MonitorFailure",
+    "PooledSubprocessFactory",
     "PortAgent",
+    "ProcessPool",
+    "RunConfig",
     "SmokeCheck",
     "SmokeReport",
     "SubprocessHandle",
+    "SuiteResult",
     "Trace",
     "TraceEvent",
+    "Violation",
+    "ViolationFound",
     "WorldGrounding",
     "cached_port_problems",
+    "chaos_machine",
+    "check_agent",
+    "clause_anchor",
+    "convergence_test",
     "describe_message",
     "frame_problems",
     "hook_result_problems",
     "in_process",
     "load_factory",
+    "load_machines",
     "message_problems",
     "minimal_observation",
     "port_problems",
+    "read_known_failing",
+    "run_suite",
+    "select_cases",
     "smoke",
+    "spec_parameters",
     "subprocess_factory",
+    "to_index",
+    "to_junit",
+    "to_markdown",
+    "write_reports",
 ]

@@ -1,6 +1,10 @@
 """How fast the harness world drives agents: `python -m conformance.bench`.
 
-Runs a fault-free world (every due message delivered before each round of steps) of
+With `--schedules N` it measures the conformance suite itself: N multi-agent schedules
+of the chaos scenario (every check on), and prints schedules per second; with
+`--default-run` it times the whole default run (`python -m conformance run` with its
+default settings) and prints its wall time. Without either, it runs a fault-free world
+(every due message delivered before each round of steps) of
 `--agents` agents for `--duration` virtual seconds at 10 Hz, and prints agent steps per
 wall-clock second and virtual seconds simulated per wall-clock second. The agent is
 `--agent "<command>"` (over stdio) or `--factory module:callable` (in process). The
@@ -18,9 +22,9 @@ import numpy as np
 
 from conformance.adapters import HandleFactory, in_process, load_factory
 from conformance.harness import HarnessWorld
-from conformance.stdio import subprocess_factory
+from conformance.stdio import PooledSubprocessFactory, subprocess_factory
 
-__all__ = ["BenchResult", "bench", "main"]
+__all__ = ["BenchResult", "bench", "bench_schedules", "main"]
 
 
 class BenchResult:
@@ -65,6 +69,29 @@ def bench(
     return BenchResult(agents, steps, duration, t1 - t0, t2 - t1)
 
 
+def bench_schedules(
+    factory: HandleFactory, schedules: int, *, default_run: bool = False, seed: int = 0
+) -> str:
+    """Time `schedules` chaos schedules (or the default run) and describe the figures."""
+    from conformance.runner import DEFAULT_CONVERGENCE_EXAMPLES, DEFAULT_EXAMPLES, run_suite
+
+    examples = DEFAULT_EXAMPLES if default_run else schedules
+    t0 = time.perf_counter()
+    result = run_suite(
+        factory,
+        examples=examples,
+        convergence_examples=DEFAULT_CONVERGENCE_EXAMPLES if default_run else 0,
+        seed=seed,
+    )
+    wall = time.perf_counter() - t0
+    what = "default run" if default_run else "chaos schedules"
+    return (
+        f"{what}: {result.examples} schedules in {wall:.1f} s wall, "
+        f"{result.examples / wall:.2f} schedules/s; exit code {result.exit_code}; "
+        f"{sum(c.verdict == 'pass' for c in result.cases)} of {len(result.cases)} cases passed"
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line of the benchmark; prints one line of figures."""
     parser = argparse.ArgumentParser(prog="python -m conformance.bench", description=__doc__)
@@ -73,7 +100,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     which.add_argument("--factory", help="in-process agent factory, as module:callable")
     parser.add_argument("--agents", type=int, default=4, help="how many agents (2..8)")
     parser.add_argument("--duration", type=float, default=60.0, help="virtual seconds")
+    parser.add_argument("--schedules", type=int, default=0, help="time N suite schedules")
+    parser.add_argument("--default-run", action="store_true", help="time the default run")
     args = parser.parse_args(argv)
+    if args.schedules or args.default_run:
+        pooled = None
+        if args.factory:
+            factory: HandleFactory = in_process(load_factory(args.factory))
+        else:
+            pooled = PooledSubprocessFactory(args.agent, 6)
+            factory = pooled
+        try:
+            print(bench_schedules(factory, args.schedules, default_run=args.default_run))
+        finally:
+            if pooled is not None:
+                pooled.close()
+        return 0
     factory = (
         in_process(load_factory(args.factory)) if args.factory else subprocess_factory(args.agent)
     )

@@ -62,6 +62,8 @@ from conformance.schemas import (
 __all__ = [
     "DEFAULT_MAX_LINE",
     "DEFAULT_TIMEOUT",
+    "PooledSubprocessFactory",
+    "ProcessPool",
     "SubprocessHandle",
     "subprocess_factory",
 ]
@@ -123,6 +125,22 @@ class _StderrRing:
             return list(self.lines)
 
 
+def _spawn(
+    argv: Sequence[str], env: Mapping[str, str] | None, cwd: str | None
+) -> subprocess.Popen[bytes]:
+    """Start an agent process with piped standard streams, in its own process group."""
+    return subprocess.Popen(
+        list(argv),
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        bufsize=0,
+        start_new_session=True,  # its own process group, so close() reaches children
+        env=None if env is None else dict(env),
+        cwd=cwd,
+    )
+
+
 class SubprocessHandle(AgentHandle):
     """An agent running as a child process, driven over NDJSON (see the module docstring).
 
@@ -146,6 +164,7 @@ class SubprocessHandle(AgentHandle):
         shutdown_grace: float = 1.0,
         env: Mapping[str, str] | None = None,
         cwd: str | None = None,
+        process: subprocess.Popen[bytes] | None = None,
     ) -> None:
         argv = shlex.split(command) if isinstance(command, str) else list(command)
         if not argv:
@@ -165,16 +184,8 @@ class SubprocessHandle(AgentHandle):
         self._closed = False
         self._steps = 0
         try:
-            self._proc = subprocess.Popen(
-                argv,
-                stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE,
-                stderr=subprocess.PIPE,
-                bufsize=0,
-                start_new_session=True,  # its own process group, so close() reaches children
-                env=None if env is None else dict(env),
-                cwd=cwd,
-            )
+            # A process started ahead of time (ProcessPool) has done its imports already.
+            self._proc = process if process is not None else _spawn(argv, env, cwd)
         except OSError as exc:
             self._closed = True
             raise AdapterError(f"cannot start {self.name!r}: {exc}", agent=self.name) from exc
@@ -468,6 +479,92 @@ class SubprocessHandle(AgentHandle):
         except (ProcessLookupError, PermissionError):
             with contextlib.suppress(ProcessLookupError):
                 self._proc.send_signal(sig)
+
+
+class ProcessPool:
+    """Agent processes started ahead of time, so that their start-up (an interpreter
+    importing its libraries, say) overlaps the harness's work instead of adding to it.
+
+    `take()` hands out a started process (and starts a replacement); the handshake
+    still happens when a `SubprocessHandle` adopts it. `close()` ends the idle ones.
+    Only for agents that wait for their `init` frame before doing anything that
+    depends on it, which the port requires (spec/port.md, stdio binding).
+    """
+
+    def __init__(
+        self,
+        command: str | Sequence[str],
+        size: int = 4,
+        env: Mapping[str, str] | None = None,
+        cwd: str | None = None,
+    ) -> None:
+        self.argv = shlex.split(command) if isinstance(command, str) else list(command)
+        self.size = max(0, size)
+        self.env = env
+        self.cwd = cwd
+        self._idle: deque[subprocess.Popen[bytes]] = deque()
+        self._closed = False
+        self._fill()
+
+    def _fill(self) -> None:
+        while not self._closed and len(self._idle) < self.size:
+            self._idle.append(_spawn(self.argv, self.env, self.cwd))
+
+    def take(self) -> subprocess.Popen[bytes]:
+        """A started process (a fresh one when the pool is empty or closed)."""
+        proc = None
+        while self._idle:
+            candidate = self._idle.popleft()
+            if candidate.poll() is None:
+                proc = candidate
+                break
+            _reap(candidate)
+        if proc is None:
+            proc = _spawn(self.argv, self.env, self.cwd)
+        self._fill()
+        return proc
+
+    def close(self) -> None:
+        """Stop every idle process and reap it. Idempotent."""
+        self._closed = True
+        while self._idle:
+            _reap(self._idle.popleft())
+
+
+def _reap(proc: subprocess.Popen[bytes]) -> None:
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    with contextlib.suppress(OSError):
+        proc.kill()
+    proc.wait()
+    for stream in (proc.stdin, proc.stdout, proc.stderr):
+        if stream is not None:
+            with contextlib.suppress(OSError):
+                stream.close()
+
+
+class PooledSubprocessFactory:
+    """A `HandleFactory` whose agent processes come from a `ProcessPool`; `close()` it
+    (or use it as a context manager) to stop the spare processes."""
+
+    def __init__(self, command: str | Sequence[str], pool_size: int = 4, **options: Any):
+        self.command = command
+        self.options = options
+        self.pool = ProcessPool(command, pool_size, env=options.get("env"), cwd=options.get("cwd"))
+
+    def __call__(self, agent_id: int, seed: int, params: Mapping[str, Any]) -> AgentHandle:
+        return SubprocessHandle(
+            self.command, agent_id, seed, params, process=self.pool.take(), **self.options
+        )
+
+    def close(self) -> None:
+        self.pool.close()
+
+    def __enter__(self) -> PooledSubprocessFactory:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 def subprocess_factory(command: str | Sequence[str], **options: Any) -> HandleFactory:

@@ -1,0 +1,108 @@
+"""The registry of conformance cases: each an ID tied to the spec clause it tests.
+
+A case ID is `<clause>.<aspect>` (`CR-4.case1`, `LX-9.timeout`); the clause part is the
+anchor of the clause in the protocol reference (`docs/reference/protocol.md#CR-4`).
+Every check the suite runs reports its findings under one of these IDs. A case is
+**optional** when the behaviour it tests is the agent's choice (a symbolic goal
+reference, say): never seeing it is "not applicable" rather than inconclusive.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+__all__ = ["CASES", "Case", "case", "clause_anchor", "select_cases"]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One conformance case."""
+
+    id: str
+    title: str
+    optional: bool = False
+
+    @property
+    def clause(self) -> str:
+        """The spec clause this case tests (the part of the ID before the first dot)."""
+        return self.id.split(".", 1)[0]
+
+
+def clause_anchor(clause: str, base: str = "docs/reference/protocol.md") -> str:
+    """Where the clause is documented: `docs/reference/protocol.md#LM-6` (the anchor is
+    the clause ID); PORT clauses live on the port page."""
+    if clause.startswith("PORT-"):
+        base = base.replace("protocol.md", "port.md")
+    return f"{base}#{clause}"
+
+
+_ALL = [
+    Case("MSG-1.schema", "every message an agent sends validates against the message schema"),
+    Case("MSG-4.conv", "a conversation id is fresh when opened and carried by every reply"),
+    Case("MSG-5.msg_id", "msg_id strictly increases over the sender's life, across restarts"),
+    Case("MSG-6.reply", "in_reply_to is null when opening, else the peer's last msg_id"),
+    Case("KB-2.unique", "one location per label in list_groundings"),
+    Case("KB-3.range", "labels are integers in label_min..label_max"),
+    Case("KB-4.count", "refcounts are integers of at least 1"),
+    Case("KB-7.flood", "after an insertion no other count-1 grounding lies within flood_radius"),
+    Case("KB-8.unchanged", "the knowledge base changes only in a conversation's final step"),
+    Case("AG-2.open", "no conversation is opened while one is held"),
+    Case("AG-3.busy", "an invitation that arrives while busy is refused in its conversation"),
+    Case("AG-4.crossing", "crossing invitations: the smaller id goes ahead"),
+    Case("AG-5.cooldown", "while cooling down an agent refuses invitations and opens none"),
+    Case("AG-6.backoff", "no invitation of a protocol within reinvite_backoff of a refusal"),
+    Case("AG-7.stray", "a message of no held conversation, or from a stranger, is ignored"),
+    Case("AG-8.invalid", "an invalid inbox item (not JSON, failing the schema) changes nothing"),
+    Case("AG-9.duplicate", "a message already processed is discarded"),
+    Case("AG-10.machine", "every message and motion request is explained by the state machines"),
+    Case("AG-11.motion", "during a conversation the motion is the conversation's"),
+    Case("LM-5.fresh", "a proposal carries a label neither held nor proposed before"),
+    Case("LM-6.place", "a meeting grounds the label at the midpoint with meeting_refcount"),
+    Case("LM-6.agree", "after a fault-free meeting both hold the label at one world place"),
+    Case("LM-7.taken", "a proposal of a held or reserved label is answered by a counter-proposal"),
+    Case("LM-8.timeout", "a meeting ends within meeting_timeout"),
+    Case("LX-6.shown", "THIS_IS_LOC names the LX-1 grounding with its current refcount"),
+    Case("LX-9.timeout", "every waiting state of the location exchanger ends within its timer"),
+    Case("CR-3.none", "no conflict: the observer adopts A at P with c1+1, LOC_LABELLED"),
+    Case("CR-4.case1", "case 1 (place known under B) resolved as the table says"),
+    Case("CR-5.case2", "case 2 (A known elsewhere) resolved as the table says"),
+    Case("CR-6.tie", "ties go to the observer in every case"),
+    Case("CR-7.case3_same", "case 3, same grounding: both take the higher count"),
+    Case("CR-8.case3_diff", "case 3, different groundings: decided by c1 against cA"),
+    Case("CR-9.demonstrator", "the demonstrator applies the reply as the table's section says"),
+    Case("CR-10.agree", "after a fault-free demonstration both hold one label for the place"),
+    Case(
+        "GR-2.indexical", "an indexical goal reference names the grounding nearest the goal", True
+    ),
+    Case("GR-3.symbolic", "a symbolic goal reference decodes to the goal's place", True),
+    Case("CV-1.converge", "fault-free demonstrations reach full consistency within the bound"),
+]
+
+CASES: dict[str, Case] = {c.id: c for c in _ALL}
+"""Every case, by ID, in report order."""
+
+
+def case(case_id: str) -> Case:
+    """The case of an ID; KeyError naming it when there is none."""
+    try:
+        return CASES[case_id]
+    except KeyError:
+        raise KeyError(f"no conformance case {case_id!r}") from None
+
+
+def select_cases(patterns: Iterable[str] | None) -> list[str]:
+    """The case IDs matching any of `patterns` (exact IDs or shell wildcards like `CR-*`),
+    in registry order; every case when `patterns` is None or empty. ValueError when a
+    pattern matches nothing."""
+    pats = [p.strip() for p in patterns or [] if p.strip()]
+    if not pats:
+        return list(CASES)
+    chosen: set[str] = set()
+    for pat in pats:
+        hit = [cid for cid in CASES if fnmatch.fnmatchcase(cid, pat)]
+        if not hit:
+            raise ValueError(f"no case matches {pat!r}")
+        chosen.update(hit)
+    return [cid for cid in CASES if cid in chosen]

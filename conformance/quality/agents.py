@@ -1,0 +1,386 @@
+"""The quality set: the reference agent with ONE deliberate bug each.
+
+This is the only module of `conformance` that uses the reference agent, and it does so
+lazily: `refagent` is imported inside the factories, never at import time, and the
+checker reaches these factories only through the `module:callable` strings of
+`manifest.yaml` (`conformance.quality.load_manifest`). A bug in the reference therefore
+cannot hide a bug in the checker, and the checker must fail every agent here.
+
+Each factory `name(agent_id, rng, params)` builds a `refagent.agent.ProtocolAgent` and
+wraps it in `_Bugged`, which applies the bug's patches (attribute replacements on
+refagent's modules or classes) only for the duration of this agent's own `step` and
+`hook` calls and restores them after, so that other agents in the same process (the
+reference itself, or another quality agent) are never affected. Agents are stepped
+one at a time, so the temporary patches never overlap.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "accepts_taken_label",
+    "answers_duplicates",
+    "case2_not_recognised",
+    "counts_not_incremented",
+    "crossing_never_yields",
+    "declines_never",
+    "ignores_cooldown",
+    "label_reused",
+    "meeting_at_own_position",
+    "msg_id_restarts",
+    "no_flooding_guard",
+    "no_follow_timeout",
+    "no_meeting_timeout",
+    "replies_to_strangers",
+    "symbolic_angle_in_degrees",
+    "ties_to_demonstrator",
+]
+
+Patch = tuple[Any, str, Any]
+
+
+class _Bugged:
+    """A reference agent whose `patches` are in force during its own calls only."""
+
+    def __init__(self, inner: Any, patches: list[Patch]) -> None:
+        self.inner = inner
+        self.patches = patches
+        self.name = f"{type(inner).__name__} with a bug"
+
+    @contextmanager
+    def _patched(self) -> Iterator[None]:
+        saved = [(obj, attr, obj.__dict__[attr]) for obj, attr, _ in self.patches]
+        for obj, attr, value in self.patches:
+            setattr(obj, attr, value)
+        try:
+            yield
+        finally:
+            for obj, attr, value in reversed(saved):
+                setattr(obj, attr, value)
+
+    def step(self, obs: dict[str, Any]) -> dict[str, Any]:
+        with self._patched():
+            result: dict[str, Any] = self.inner.step(obs)
+        return result
+
+    def hook(self, request: dict[str, Any]) -> dict[str, Any]:
+        with self._patched():
+            result: dict[str, Any] = self.inner.hook(request)
+        return result
+
+
+def _make(
+    agent_id: int,
+    rng: np.random.Generator,
+    params: Mapping[str, Any],
+    patches: Callable[[], list[Patch]],
+    extra: Mapping[str, Any] | None = None,
+) -> _Bugged:
+    from refagent.agent import ProtocolAgent  # lazily: see the module docstring
+
+    inner = ProtocolAgent(agent_id, rng, {**dict(params), **dict(extra or {})})
+    return _Bugged(inner, patches())
+
+
+# -- the decision table ----------------------------------------------------------------
+
+
+def case2_not_recognised(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The observer does not see case 2 (A held elsewhere): it treats it as no conflict."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol import resolution
+
+        original = resolution.classify
+
+        def classify(store: Any, label: int, c1: int, place: Any) -> Any:
+            case, comparison, terms = original(store, label, c1, place)
+            if case == "case2":
+                return "none", "any", terms
+            return case, comparison, terms
+
+        return [(resolution, "classify", classify)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def ties_to_demonstrator(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """Ties go to the demonstrator (as if c1 were higher), not to the observer (CR-6)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol import resolution
+
+        original = resolution._compare
+
+        def compare(c1: int, other: int | None) -> Any:
+            result = original(c1, other)
+            return "higher" if result == "tie" else result
+
+        return [(resolution, "_compare", compare)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def counts_not_incremented(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """The observer adopts a demonstrated label with the demonstrator's count, not c1+1."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol import resolution
+
+        table = copy.deepcopy(resolution._table())
+        for row in table["rows"]:
+            for op in row["observer"]:
+                if "ground" in op and op["ground"]["count"] == "c1+1":
+                    op["ground"]["count"] = "c1"
+        return [(resolution, "_table", lambda: table)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+# -- timers ---------------------------------------------------------------------------
+
+
+def _skip_timer(name: str) -> Callable[[], list[Patch]]:
+    def patches() -> list[Patch]:
+        from refagent.protocol.core import ProtocolCore
+
+        original = ProtocolCore.handle_timers
+
+        def handle_timers(self: Any, now: float) -> None:
+            conv = self.conversation
+            if conv is not None and conv.timer == name:
+                self._advance(now)
+                return  # the timer is never looked at
+            original(self, now)
+
+        return [(ProtocolCore, "handle_timers", handle_timers)]
+
+    return patches
+
+
+def no_follow_timeout(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The observer's follow timer never fires: it follows forever (LX-9)."""
+    return _make(agent_id, rng, params, _skip_timer("follow"))
+
+
+def no_meeting_timeout(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The meeting timer never fires: a meeting can wait forever (LM-8)."""
+    return _make(agent_id, rng, params, _skip_timer("meeting"))
+
+
+# -- routing and engagement ---------------------------------------------------------------
+
+
+def replies_to_strangers(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """A stray message (no held conversation, or a stranger) is answered by a refusal."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.core import ProtocolCore
+        from refagent.protocol.messages import LabelMeetingDecline
+
+        original = ProtocolCore._route
+
+        def route(self: Any, message: Any) -> bool:
+            routed: bool = original(self, message)
+            if not routed:
+                self._emit(
+                    self._message(LabelMeetingDecline, message.sender, message.conv, message.msg_id)
+                )
+            return routed
+
+        return [(ProtocolCore, "_route", route)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def ignores_cooldown(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The agent accepts invitations while cooling down (AG-5)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.core import ProtocolCore
+
+        return [(ProtocolCore, "available", lambda self: self.willing)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def answers_duplicates(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """Duplicates are not discarded: a message delivered twice is handled twice (AG-9)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol import core
+
+        return [(core._SeenIds, "__contains__", lambda self, msg_id: False)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def declines_never(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The agent never sends a refusal: where it should decline it stays silent."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.core import ProtocolCore
+
+        original = ProtocolCore._emit
+
+        def emit(self: Any, message: Any) -> None:
+            if message.TYPE in ("LABEL_MEETING_DECLINE", "DEMO_DECLINE"):
+                return
+            original(self, message)
+
+        return [(ProtocolCore, "_emit", emit)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def crossing_never_yields(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """Crossing invitations: the larger id keeps waiting too, instead of yielding (AG-4)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.core import _INVITATIONS, ProtocolCore
+
+        original = ProtocolCore._invited
+
+        def invited(self: Any, message: Any) -> None:
+            held = self.conversation
+            if (
+                type(message) in _INVITATIONS
+                and held is not None
+                and held.awaiting_first_answer
+                and held.peer == message.sender
+            ):
+                return  # both sides ignore each other's invitation
+            original(self, message)
+
+        return [(ProtocolCore, "_invited", invited)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def msg_id_restarts(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """msg_ids start at 0 at every start, so a restarted agent reuses ids (MSG-5)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.core import ProtocolCore
+
+        original = ProtocolCore._advance
+
+        def advance(self: Any, now: float) -> None:
+            first = self._epoch is None
+            original(self, now)
+            if first:
+                self._next_msg_id = 0
+
+        return [(ProtocolCore, "_advance", advance)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+# -- labels and the knowledge base ----------------------------------------------------------
+
+
+def label_reused(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """A 'fresh' label is one the agent already holds, when it holds any (LM-5, KB-3)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.store import GroundingStore
+
+        original = GroundingStore.fresh_label
+
+        def fresh_label(self: Any, rng: Any, reserved: Any = ()) -> int:
+            held = [g.label for g in self if g.label not in set(reserved)]
+            if held:
+                return int(held[0])
+            result: int = original(self, rng, reserved)
+            return result
+
+        return [(GroundingStore, "fresh_label", fresh_label)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def no_flooding_guard(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """Insertions keep count-1 groundings nearby (no flooding guard, KB-7)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.store import Grounding, GroundingStore
+
+        def insert(self: Any, label: int, x: float, y: float, refcount: int) -> Any:
+            self._check_label(label)
+            self._check_count(refcount)
+            grounding = Grounding(label, float(x), float(y), int(refcount))
+            self._by_label[label] = grounding
+            return grounding
+
+        return [(GroundingStore, "insert", insert)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def accepts_taken_label(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """A proposal of a label the agent already holds is accepted (LM-7)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.meeting import Meeting
+
+        def free(self: Any) -> bool:
+            return self._incoming_label() not in self.proposed
+
+        return [
+            (Meeting, "guard_label_free", free),
+            (Meeting, "guard_label_taken", lambda self: not free(self)),
+        ]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def meeting_at_own_position(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """A meeting is grounded where the agent stands, not at the midpoint (LM-6)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.meeting import Meeting
+
+        def midpoint(self: Any) -> tuple[float, float] | None:
+            if self.core.peer_position(self.peer) is None:
+                return None
+            own: tuple[float, float] = self.core.position()
+            return own
+
+        return [(Meeting, "_midpoint", midpoint)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+# -- goal references ----------------------------------------------------------------------
+
+
+def symbolic_angle_in_degrees(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """Symbolic references carry the angle as radians / 360, as if it were in degrees."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol import references
+
+        original = references.encode_symbolic
+
+        def encode(p1: Any, p2: Any, goal: Any) -> tuple[float, float]:
+            a, d = original(p1, p2, goal)
+            return ((a * 2.0 * math.pi) / 360.0) % 1.0, d
+
+        return [(references, "encode_symbolic", encode)]
+
+    return _make(agent_id, rng, params, patches, {"reference": "symbolic"})

@@ -1,0 +1,582 @@
+"""The scheduler: hypothesis chooses the interleavings and faults; the checks judge them.
+
+Two scenarios, both driven by hypothesis data and both stepping agents only through a
+`conformance.checks.Checker`:
+
+- `chaos_machine(config, sink)` builds a `RuleBasedStateMachine` over a world of 2..8
+  agents placed close enough that their own triggers fire. Its rules run the clock in
+  small and large steps (so timers fire), deliver what is due, drop, duplicate, delay
+  and reorder messages in flight, move agents into and out of range and hide them,
+  crash and restart them, inject malformed and unknown messages (bad JSON, wrong
+  types, unknown types, wrong conversations, strangers), create groundings through
+  the hooks (also under a label a proposal in flight is about to name, so LM-7 is
+  exercised), start meetings and demonstrations with the `initiate` hook, also two
+  agents inviting each other in the same step, set up each case of the decision table
+  before a demonstration, and show agents the goal. After every rule an invariant
+  raises `ViolationFound` for any violation of an active case.
+- `convergence_test(config, sink)` is a `@given` test of clause CV-1: n agents hold
+  one grounding at each of k places, every agent but a hub demonstrates each place to
+  the hub twice over, fault-free, and then all must agree.
+
+Failures shrink (hypothesis) to a short schedule; `ViolationFound` carries the
+violations and the rendered message trace of the failing run; hypothesis adds the
+steps of the schedule and, with `print_blob`, the reproduce blob to its notes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from hypothesis import strategies as st
+from hypothesis.stateful import (
+    RuleBasedStateMachine,
+    initialize,
+    invariant,
+    precondition,
+    rule,
+)
+
+from conformance.adapters import HandleFactory
+from conformance.checks import Checker, Violation
+from conformance.harness import HarnessWorld
+
+__all__ = [
+    "RunConfig",
+    "Sink",
+    "ViolationFound",
+    "chaos_machine",
+    "convergence_test",
+]
+
+_STRANGER = 900_000  # ids of agents that are not in the world
+_INJECTED_ID = 10**15  # msg_ids of injected messages: far above any real agent's
+
+
+@dataclass
+class RunConfig:
+    """What the scenarios need: the agent, the parameters, which cases raise."""
+
+    factory: HandleFactory
+    protocol: Mapping[str, float]
+    agent_params: Mapping[str, Any] = field(default_factory=dict)
+    active: frozenset[str] = frozenset()
+    max_agents: int = 8
+    tolerance: float = 0.05
+    grace: float = 0.5
+    trace_lines: int = 120
+
+
+@dataclass
+class Sink:
+    """What the scenarios hand back across examples: coverage, and every violation."""
+
+    exercised: Counter[str] = field(default_factory=Counter)
+    seen: list[Violation] = field(default_factory=list)
+    examples: int = 0
+
+
+class ViolationFound(AssertionError):
+    """An active case was violated; carries the violations and the trace."""
+
+    def __init__(self, violations: list[Violation], trace: str) -> None:
+        self.violations = violations
+        self.trace = trace
+        lines = [f"{v.case} at t={v.t:.2f}: {v.detail}" for v in violations]
+        super().__init__("\n".join(lines) + "\n\nmessage trace:\n" + trace)
+
+
+def _raise_new(checker: Checker, config: RunConfig, done: int, sink: Sink) -> int:
+    new = checker.violations[done:]
+    sink.seen.extend(new)
+    active = [v for v in new if v.case in config.active]
+    if active:
+        raise ViolationFound(active, checker.world.trace.render(last=config.trace_lines))
+    return len(checker.violations)
+
+
+_BAD_JSON = ['{"v": 1, "type": "LABEL_MEETING_START", "sender": ', "not json at all", "[1, 2"]
+_WRONG_TYPES: list[dict[str, Any]] = [
+    {"sender": "seven"},
+    {"msg_id": -3},
+    {"body": {"label": "17"}},
+    {"v": 2},
+    {"in_reply_to": "x"},
+]
+_REPLY_TYPES = [
+    ("WILL_FOLLOW", {}),
+    ("LOC_LABELLED", {"label": 17}),
+    ("LOC_OVERRIDE", {"label": 17, "refcount": 4}),
+    ("LOC_FORGET", {"label": 17}),
+    ("LABEL_MEETING_ACCEPT", {"label": 17}),
+    ("LABEL_MEETING_LOC_NAME", {"label": 17}),
+    ("THIS_IS_LOC", {"label": 17, "refcount": 2}),
+    ("DEMO_DECLINE", {}),
+    ("LABEL_MEETING_DECLINE", {}),
+]
+
+
+_TABLE_CELLS = [
+    (case, cmp)
+    for cmp in ("tie", "lower", "higher")
+    for case in ("case2", "case1", "case3_diff", "case3_same", "none")
+]
+"""Every (case, comparison) cell of the decision table the scheduler sets up."""
+
+
+def _populations(max_agents: int) -> list[int]:
+    """Population sizes 2..max_agents, small ones more often: every size is tried, and a
+    small world is cheap (an agent over stdio is a process to start)."""
+    sizes = [2, 2, 3, 3, 4, 4, 5, 6, 7, 8]
+    return [n for n in sizes if n <= max_agents] or [2]
+
+
+def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
+    """The scheduler's state machine class for `config` (see the module docstring)."""
+
+    agent_index = st.integers(0, 7)
+
+    class ChaosWorld(RuleBasedStateMachine):
+        def __init__(self) -> None:
+            super().__init__()
+            self.world: HarnessWorld | None = None
+            self.checker: Checker | None = None
+            self.reported = 0
+            self.spot = 0
+            self.injected = 0
+            self.goal = 0
+            self.demos = 0
+
+        # -- setup ----------------------------------------------------------------
+        @initialize(
+            n=st.sampled_from(_populations(config.max_agents)),
+            seed=st.integers(0, 2**31 - 1),
+            arena=st.sampled_from([4.0, 7.0, 12.0]),
+        )
+        def start(self, n: int, seed: int, arena: float) -> None:
+            self.world = HarnessWorld(
+                config.factory,
+                np.random.default_rng(seed),
+                n,
+                params=config.agent_params,
+                arena=arena,
+            )
+            self.checker = Checker(
+                self.world, config.protocol, tolerance=config.tolerance, grace=config.grace
+            )
+            sink.examples += 1
+
+        def teardown(self) -> None:
+            if self.checker is not None:
+                sink.exercised.update(self.checker.exercised)
+            if self.world is not None:
+                self.world.close()
+
+        @invariant()
+        def no_violation(self) -> None:
+            if self.checker is not None:
+                self.reported = _raise_new(self.checker, config, self.reported, sink)
+
+        # -- helpers ----------------------------------------------------------------
+        @property
+        def c(self) -> Checker:
+            assert self.checker is not None
+            return self.checker
+
+        @property
+        def w(self) -> HarnessWorld:
+            assert self.world is not None
+            return self.world
+
+        def agent(self, i: int) -> int:
+            ids = self.w.agent_ids
+            return ids[i % len(ids)]
+
+        def pair(self, i: int, j: int) -> tuple[int, int]:
+            ids = self.w.agent_ids
+            a = ids[i % len(ids)]
+            b = ids[(i + 1 + j % (len(ids) - 1)) % len(ids)]
+            return a, b
+
+        def fresh_spot(self) -> tuple[float, float]:
+            self.spot += 1
+            return (40.0 * self.spot, -40.0)
+
+        def move(self, a: int, x: float, y: float) -> None:
+            """Put an agent somewhere: its running conversation is no longer fault-free."""
+            self.w.place(a, x, y)
+            self.c.disturb(a)
+
+        def near(self, a: int, b: int, d: float, angle: float) -> None:
+            bx, by = self.w.world_position(b)
+            self.move(a, bx + d * math.cos(angle), by + d * math.sin(angle))
+            self.c.disturb(b)
+
+        def in_flight_seq(self, i: int) -> int | None:
+            flight = self.w.in_flight()
+            return flight[i % len(flight)].seq if flight else None
+
+        def ready(self) -> bool:
+            return self.world is not None
+
+        # -- time ---------------------------------------------------------------------
+        @precondition(lambda self: self.ready())
+        @rule(ticks=st.integers(1, 12), dt=st.sampled_from([0.1, 0.25, 0.5, 1.0]))
+        def run(self, ticks: int, dt: float) -> None:
+            for _ in range(ticks):
+                self.c.tick(dt)
+
+        @precondition(lambda self: self.ready())
+        @rule(dt=st.sampled_from([5.5, 16.0, 31.0, 45.0]))
+        def leap(self, dt: float) -> None:
+            self.c.leap(dt)
+            self.c.tick(0.1)
+
+        # -- the network ------------------------------------------------------------
+        @precondition(lambda self: self.ready() and bool(self.w.in_flight()))
+        @rule(i=st.integers(0, 50))
+        def drop(self, i: int) -> None:
+            seq = self.in_flight_seq(i)
+            assert seq is not None
+            self.c.network_fault(seq)
+            self.w.drop(seq)
+
+        @precondition(lambda self: self.ready() and bool(self.w.in_flight()))
+        @rule(i=st.integers(0, 50))
+        def duplicate(self, i: int) -> None:
+            seq = self.in_flight_seq(i)
+            assert seq is not None
+            self.c.network_fault(seq)
+            self.w.duplicate(seq)
+
+        @precondition(lambda self: self.ready() and bool(self.w.in_flight()))
+        @rule(i=st.integers(0, 50), seconds=st.sampled_from([0.3, 2.0, 8.0]))
+        def delay(self, i: int, seconds: float) -> None:
+            seq = self.in_flight_seq(i)
+            assert seq is not None
+            self.c.network_fault(seq)
+            self.w.delay(seq, seconds)
+
+        @precondition(lambda self: self.ready() and len(self.w.in_flight()) > 1)
+        @rule(perm_seed=st.integers(0, 2**16))
+        def reorder(self, perm_seed: int) -> None:
+            seqs = [m.seq for m in self.w.in_flight()]
+            order = list(np.random.default_rng(perm_seed).permutation(seqs))
+            self.c.network_fault(None)
+            self.w.reorder([int(s) for s in order])
+
+        # -- motion and perception -------------------------------------------------------
+        @precondition(lambda self: self.ready())
+        @rule(
+            i=agent_index,
+            j=agent_index,
+            d=st.floats(0.8, 5.0),
+            angle=st.floats(-math.pi, math.pi),
+        )
+        def approach(self, i: int, j: int, d: float, angle: float) -> None:
+            a, b = self.pair(i, j)
+            self.near(a, b, d, angle)
+
+        @precondition(lambda self: self.ready())
+        @rule(i=agent_index)
+        def scatter(self, i: int) -> None:
+            a = self.agent(i)
+            x, y = self.fresh_spot()
+            self.move(a, x, y + 20.0)
+            self.c.disturb(a)
+
+        @precondition(lambda self: self.ready())
+        @rule(i=agent_index, hidden=st.booleans())
+        def hide(self, i: int, hidden: bool) -> None:
+            a = self.agent(i)
+            self.w.hide(a, hidden)
+            self.c.disturb(a)
+
+        # -- crash and restart --------------------------------------------------------
+        @precondition(lambda self: self.ready())
+        @rule(i=agent_index)
+        def crash_or_restart(self, i: int) -> None:
+            a = self.agent(i)
+            if self.w.alive(a):
+                self.c.crash(a)
+            else:
+                self.c.restart(a)
+
+        # -- bad input --------------------------------------------------------------
+        @precondition(lambda self: self.ready())
+        @rule(
+            i=agent_index,
+            kind=st.sampled_from(
+                ["bad_json", "wrong_types", "unknown_type", "wrong_conv", "stranger"]
+            ),
+            k=st.integers(0, 50),
+        )
+        def inject(self, i: int, kind: str, k: int) -> None:
+            a = self.agent(i)
+            if not self.w.alive(a):
+                return
+            self.injected += 1
+            others = [b for b in self.w.agent_ids if b != a]
+            mtype, body = _REPLY_TYPES[k % len(_REPLY_TYPES)]
+            item: Any = {
+                "v": 1,
+                "type": mtype,
+                "sender": others[k % len(others)],
+                "receiver": a,
+                "conv": f"x{self.injected}.0.{k}",
+                "msg_id": _INJECTED_ID + self.injected,
+                "in_reply_to": k,
+                "body": dict(body),
+            }
+            if kind == "bad_json":
+                item = _BAD_JSON[k % len(_BAD_JSON)]
+            elif kind == "wrong_types":
+                item.update(_WRONG_TYPES[k % len(_WRONG_TYPES)])
+            elif kind == "unknown_type":
+                item["type"] = "HELLO_THERE"
+            elif kind == "stranger":
+                item["sender"] = _STRANGER + k
+                # a stranger may even guess a conversation id that is running
+                live = [m.message for m in self.w.in_flight(a)]
+                if live:
+                    item["conv"] = live[k % len(live)]["conv"]
+            self.c.inject(a, item)
+
+        # -- hooks ----------------------------------------------------------------------
+        @precondition(lambda self: self.ready())
+        @rule(
+            i=agent_index,
+            dx=st.floats(-3.0, 3.0),
+            dy=st.floats(-3.0, 3.0),
+            refcount=st.integers(1, 3),
+            label=st.none() | st.integers(0, 10000),
+        )
+        def ground(self, i: int, dx: float, dy: float, refcount: int, label: int | None) -> None:
+            a = self.agent(i)
+            x, y = self.w.world_position(a)
+            self.c.create_grounding(a, x + dx, y + dy, label=label, refcount=refcount)
+
+        @precondition(lambda self: self.ready())
+        @rule()
+        def ground_proposed(self) -> None:
+            """Give the recipient of a proposal in flight its label first (LM-7)."""
+            for item in self.w.in_flight():
+                m = item.message
+                if m["type"] == "LABEL_MEETING_LOC_NAME" and self.w.alive(item.receiver):
+                    x, y = self.w.world_position(item.receiver)
+                    self.c.create_grounding(
+                        item.receiver, x + 3.0, y + 3.0, label=int(m["body"]["label"])
+                    )
+                    return
+
+        @precondition(lambda self: self.ready())
+        @rule(
+            i=agent_index,
+            j=agent_index,
+            d=st.floats(1.0, 3.8),
+            isolate=st.booleans(),
+            taken=st.booleans(),
+            twice=st.booleans(),
+            ticks=st.integers(0, 10),
+        )
+        def meet(
+            self, i: int, j: int, d: float, isolate: bool, taken: bool, twice: bool, ticks: int
+        ) -> None:
+            a, b = self.pair(i, j)
+            if isolate:
+                x, y = self.fresh_spot()
+                self.move(b, x, y)
+            self.near(a, b, d, 0.0)
+            self.c.initiate(a, "label_at_meeting", b)
+            for k in range(ticks):
+                self.c.tick(0.5)
+                if taken and k == 1:
+                    self.ground_proposed()
+                if twice and k in (0, 1):
+                    for item in self.w.in_flight(b) + self.w.in_flight(a):
+                        self.c.network_fault(item.seq)
+                        self.w.duplicate(item.seq)  # AG-9: each must be handled once
+
+        @precondition(lambda self: self.ready())
+        @rule(
+            i=agent_index,
+            j=agent_index,
+            pa=st.sampled_from(["label_at_meeting", "location_exchanger"]),
+            pb=st.sampled_from(["label_at_meeting", "location_exchanger"]),
+            ticks=st.integers(0, 10),
+        )
+        def cross(self, i: int, j: int, pa: str, pb: str, ticks: int) -> None:
+            """Two agents invite each other in the same step (AG-4)."""
+            a, b = self.pair(i, j)
+            x, y = self.fresh_spot()
+            self.move(a, x, y)
+            self.move(b, x + 3.0, y)
+            self.c.disturb(a, b)
+            if pa == "location_exchanger":
+                self.c.create_grounding(a, x + 0.5, y + 1.0)
+            if pb == "location_exchanger":
+                self.c.create_grounding(b, x + 2.5, y - 1.0)
+            self.c.initiate(a, pa, b)
+            self.c.initiate(b, pb, a)
+            for _ in range(ticks):
+                self.c.tick(0.5)
+
+        @precondition(lambda self: self.ready())
+        @rule(
+            i=agent_index,
+            j=agent_index,
+            k=st.integers(0, len(_TABLE_CELLS) - 1),
+            c1=st.integers(1, 3),
+            wait=st.sampled_from([True, True, False]),
+            ticks=st.sampled_from([12, 16, 12, 3]),
+        )
+        def demonstrate(self, i: int, j: int, k: int, c1: int, wait: bool, ticks: int) -> None:
+            """Set up one cell of the decision table, then have d show it to o.
+
+            The cells rotate (a counter plus the drawn offset `k`), so that every
+            schedule with a few demonstrations visits several cells of the table."""
+            case, cmp = _TABLE_CELLS[(self.demos + k) % len(_TABLE_CELLS)]
+            self.demos += 1
+            d, o = self.pair(i, j)
+            for a in (d, o):
+                if not self.w.alive(a):
+                    self.c.restart(a)
+            x, y = self.fresh_spot()
+            self.move(d, x, y)
+            self.move(o, x, y + 25.0)  # out of everyone's sight while waiting
+            self.c.disturb(d, o)
+            if wait:
+                self.settle()
+            # Within demo_range but beyond meeting_range, so that o's own triggers
+            # do not open a meeting first (LM-1); o holds nothing near itself.
+            self.move(o, x - 4.5, y)
+            other = {"tie": c1, "higher": max(1, c1 - 1), "lower": c1 + 1}[cmp]
+            if cmp == "higher" and c1 == 1:
+                c1 = 2
+            place = (x + 0.8, y)
+            elsewhere = (x + 0.8, y + 2.6)
+            shown = self.c.create_grounding(d, *place, refcount=c1)
+            if shown is None:
+                return
+            if case in ("case1", "case3_diff"):
+                self.c.create_grounding(o, *place, refcount=other)
+            if case in ("case2", "case3_diff"):
+                self.c.create_grounding(o, *elsewhere, label=shown.label, refcount=other)
+            if case == "case3_same":
+                self.c.create_grounding(o, *place, label=shown.label, refcount=other)
+            if not self.c.initiate(d, "location_exchanger", o):
+                self.move(o, x, y + 25.0)
+                self.settle()  # d was busy: let it finish, then offer again
+                self.move(o, x - 4.5, y)
+                self.c.initiate(d, "location_exchanger", o)
+            for _ in range(ticks):
+                self.c.tick(0.5)
+
+        def settle(self) -> None:
+            """Leap past every timer (the longest is follow_timeout), then past the
+            cooldown that a conversation ended by its timer starts (AG-5)."""
+            self.c.leap(float(config.protocol["follow_timeout"]) + 1.0)
+            self.c.tick(0.1)
+            self.c.leap(float(config.protocol["cooldown"]) + 1.0)
+            self.c.tick(0.1)
+
+        @precondition(lambda self: self.ready())
+        @rule(i=agent_index, dx=st.floats(-1.5, 1.5), dy=st.floats(-1.5, 1.5))
+        def show_goal(self, i: int, dx: float, dy: float) -> None:
+            a = self.agent(i)
+            if not self.w.alive(a):
+                return
+            x, y = self.fresh_spot()
+            self.move(a, x, y)
+            self.c.disturb(a)
+            self.c.create_grounding(a, x + 1.0, y + 1.0, refcount=2)
+            self.c.create_grounding(a, x - 1.5, y + 0.5, refcount=3)
+            if self.goal:
+                self.w.remove_marker(self.goal)
+            self.goal = 700 + self.spot
+            self.w.place_marker(self.goal, "goal", x + dx, y + dy)
+            self.c.tick(0.1)
+            self.c.tick(0.1)
+
+    return ChaosWorld
+
+
+def convergence_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None]:
+    """The body of the CV-1 scenario, for `hypothesis.given(st.data())`."""
+
+    def converge(data: st.DataObject) -> None:
+        n = data.draw(st.integers(2, config.max_agents), label="agents")
+        k = data.draw(st.integers(1, 3), label="places")
+        seed = data.draw(st.integers(0, 2**31 - 1), label="seed")
+        counts = data.draw(
+            st.lists(st.integers(1, 4), min_size=n * k, max_size=n * k), label="refcounts"
+        )
+        hub_index = data.draw(st.integers(0, n - 1), label="hub")
+        rng = np.random.default_rng(seed)
+        home = [(60.0 * i, 300.0) for i in range(n)]
+        world = HarnessWorld(config.factory, rng, n, positions=home, params=config.agent_params)
+        sink.examples += 1
+        checker = Checker(world, config.protocol, tolerance=config.tolerance, grace=config.grace)
+        reported = 0
+        try:
+            ids = world.agent_ids
+            hub = ids[hub_index]
+            places = [(14.0 * j, 0.0) for j in range(k)]
+            labels = [int(v) for v in rng.choice(10001, size=n * k, replace=False)]
+            for ai, a in enumerate(ids):
+                for j, p in enumerate(places):
+                    checker.create_grounding(
+                        a, *p, label=labels[ai * k + j], refcount=counts[ai * k + j]
+                    )
+            reported = _raise_new(checker, config, reported, sink)
+            gap = float(config.protocol["cooldown"]) + 1.0
+            for p in places:
+                for _ in range(2):
+                    for d in ids:
+                        if d == hub:
+                            continue
+                        checker.leap(gap)
+                        world.place(d, *p)
+                        world.place(hub, p[0] + 4.5, p[1])
+                        # One step apart first, so that d knows where it stands when
+                        # asked (the initiate hook checks LX-1's grounding near it).
+                        world.set_visible(d, hub, False)
+                        checker.tick(0.1)
+                        world.set_visible(d, hub, None)
+                        checker.initiate(d, "location_exchanger", hub)
+                        for _ in range(14):
+                            checker.tick(0.5)
+                        reported = _raise_new(checker, config, reported, sink)
+                        world.place(d, *home[ids.index(d)])
+                        world.place(hub, *home[ids.index(hub)])
+            checker.tick(0.1)
+            checker.exercise("CV-1.converge")
+            for p in places:
+                held = {}
+                for a in ids:
+                    near = [
+                        g
+                        for g in checker.world.groundings_in_world(a)
+                        if math.hypot(g.x - p[0], g.y - p[1]) <= float(config.protocol["epsilon"])
+                    ]
+                    held[a] = [(g.label, g.refcount) for g in near]
+                if len({tuple(v) for v in held.values()}) != 1 or any(
+                    len(v) != 1 for v in held.values()
+                ):
+                    checker.violation(
+                        "CV-1.converge",
+                        None,
+                        f"after 2 x {n - 1} fault-free demonstrations of the place "
+                        f"({p[0]:.1f}, {p[1]:.1f}) to hub A{hub}, the agents hold "
+                        f"(label, refcount) there: {held}",
+                    )
+            _raise_new(checker, config, reported, sink)
+        finally:
+            sink.exercised.update(checker.exercised)
+            world.close()
+
+    return converge

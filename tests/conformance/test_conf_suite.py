@@ -1,0 +1,75 @@
+"""The suite end to end: the reference agent passes, in process and over stdio."""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+from conformance import (
+    ConformanceFailure,
+    PooledSubprocessFactory,
+    check_agent,
+    load_factory,
+    run_suite,
+)
+
+REF = "refagent.agent:make_protocol_agent"
+REF_STDIO = f"{sys.executable} -m refagent.stdio"
+
+
+def test_the_reference_agent_passes_every_case_in_process() -> None:
+    result = check_agent(load_factory(REF), examples=100, convergence_examples=2)
+    assert result.exit_code == 0
+    verdicts = result.verdicts()
+    assert set(verdicts.values()) <= {"pass", "n/a"}
+    assert verdicts["CR-5.case2"] == "pass" and verdicts["CV-1.converge"] == "pass"
+    assert result.examples >= 100
+
+
+def test_the_reference_agent_passes_the_goal_reference_cases_with_symbolic_references() -> None:
+    result = check_agent(
+        load_factory(REF),
+        cases=["GR-*"],
+        agent_params={"reference": "symbolic"},
+        examples=30,
+        convergence_examples=0,
+    )
+    assert result.verdicts()["GR-3.symbolic"] == "pass"
+
+
+def test_the_reference_agent_passes_over_stdio() -> None:
+    with PooledSubprocessFactory(REF_STDIO, 4) as factory:
+        result = run_suite(
+            factory, name="refagent stdio", examples=8, steps=25, convergence_examples=1
+        )
+    assert result.adapter_error is None
+    assert result.failed == []
+    assert sum(c.verdict == "pass" for c in result.cases) >= 25
+
+
+def test_runs_are_repeatable_with_a_seed() -> None:
+    def run(seed: int) -> tuple[int, dict[str, int]]:
+        r = check_agent(
+            load_factory(REF),
+            cases=["AG-*"],
+            examples=6,
+            steps=20,
+            seed=seed,
+            convergence_examples=0,
+            raise_on_failure=False,
+        )
+        return r.examples, {c.id: c.exercised for c in r.cases}
+
+    assert run(3) == run(3)
+
+
+def test_check_agent_raises_for_a_broken_agent() -> None:
+    bugged = load_factory("conformance.quality.agents:ignores_cooldown")
+    with pytest.raises(ConformanceFailure) as info:
+        check_agent(
+            bugged, cases=["AG-5.cooldown"], examples=60, shrink=False, convergence_examples=0
+        )
+    failure = info.value.result.by_id("AG-5.cooldown").failure
+    assert failure is not None and "cooling down" in failure.violations[0].detail
+    assert "->" in failure.trace and "seed 0" in failure.replay
