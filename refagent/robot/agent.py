@@ -275,7 +275,7 @@ class RobotAgent:
             command = self._protocol_command(request, now)
         elif self.iteration_start is not None and now - self.iteration_start >= cfg.give_up_time:
             return None  # gave up (the host counts it)
-        elif (self.told_goal is not None and now < self._search_until) or self._heading_to_told():
+        elif self.told_goal is not None:
             command = self._seek_told_goal(now)
         else:
             command = self._explore(now)
@@ -323,40 +323,49 @@ class RobotAgent:
                 )
         return self._face(sought, now)
 
-    def _heading_to_told(self) -> bool:
-        return self.told_goal is not None and self._search_until == -math.inf
-
     def _seek_told_goal(self, now: float) -> tuple[float, float] | None:
-        """Drive to the told goal, then search around it for goal_search_time (GR-5)."""
+        """Search where a peer said the goal is (GR-5): the spots not looked at yet within
+        goal_search_radius of the told point, the nearest to it first; when none is
+        left, or goal_search_time has passed since arriving, the hint is spent and the
+        robot explores again."""
         cfg = self.config
-        assert self.told_goal is not None
+        told = self.told_goal
+        assert told is not None
         position = self._pose[:2]
-        if self._search_until == -math.inf:  # still on the way
-            if self.follower.goal != self.told_goal:
-                self.follower.set_goal(self.grid, position, self.told_goal, now)
-            if self.follower.arrived(position) or self.follower.unreachable:
-                self._search_until = now + cfg.goal_search_time
-                self._search_point = None
-            else:
-                return self.follower.command(
-                    self.grid, self._pose, now, cfg.max_speed, cfg.max_turn
-                )
+        if self._search_until == -math.inf and math.dist(position, told) <= cfg.goal_search_radius:
+            self._search_until = now + cfg.goal_search_time  # arrived: the search begins
+        target = self._search_point
+        c = self.coverage.cell
         if (
-            self._search_point is None
-            or self.follower.arrived(position)
-            or (self.follower.unreachable)
+            target is None
+            or self.follower.unreachable
+            or (math.floor(target[0] / c), math.floor(target[1] / c)) in self.coverage.seen
         ):
-            angle = float(self.rng.uniform(-math.pi, math.pi))
-            radius = cfg.goal_search_radius * math.sqrt(float(self.rng.uniform()))
-            self._search_point = (
-                self.told_goal[0] + radius * math.cos(angle),
-                self.told_goal[1] + radius * math.sin(angle),
-            )
-            self.follower.set_goal(self.grid, position, self._search_point, now)
-        if now >= self._search_until:  # the hint did not pay off: explore again
-            self.told_goal = None
+            target = self._next_search_point(told, now)
+        if target is None or now >= self._search_until:
+            self.told_goal = None  # the hint did not pay off
             self.follower.clear()
+            return self._explore(now)
         return self.follower.command(self.grid, self._pose, now, cfg.max_speed, cfg.max_turn)
+
+    def _next_search_point(self, told: Point, now: float) -> Point | None:
+        points = self.coverage.unsearched_targets(self.grid)
+        if len(points):
+            d = np.hypot(points[:, 0] - told[0], points[:, 1] - told[1])
+            near = d <= self.config.goal_search_radius
+            points, d = points[near], d[near]
+        if self._search_until == -math.inf:  # on the way: head for the told point itself
+            candidates = [told]
+        else:
+            candidates = [
+                (float(points[i, 0]), float(points[i, 1])) for i in np.argsort(d, kind="stable")[:3]
+            ]
+        for target in candidates:
+            if self.follower.set_goal(self.grid, self._pose[:2], target, now):
+                self._search_point = target
+                return target
+        self._search_point = None
+        return None
 
     def _explore(self, now: float) -> tuple[float, float] | None:
         """Frontier exploration; random free points once no frontier is left."""
