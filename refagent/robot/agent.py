@@ -76,6 +76,7 @@ class RobotAgent:
         self._escape_until = -math.inf
         self._escape_turn = 1.0
         self.coverage = Coverage(sight=self.config.goal_sight)
+        self._progress_mark: tuple[float, Point] | None = None
         self.begin_iteration()
 
     @property
@@ -111,8 +112,15 @@ class RobotAgent:
             core.receive(item, now)
         core.handle_timers(now)
         self._watch_blocked(obs["motion"]["status"], now)
+        if self.core.conversation is None:
+            self._watch_progress(now)
+        else:
+            self._progress_mark = None  # a conversation may stand still on purpose
         self._see_markers(obs["markers"], now)
-        if self.config.makes_groundings:
+        # a robot that knows where the goal is gives the goal priority (AG-5): it takes
+        # part in no new conversation until the next iteration
+        core.willing = self.told_goal is None
+        if self.config.makes_groundings and core.willing:
             self.opening.open(core, self._peers, now)
         self._report_arrival(now)
         messages = self._absorb_output(now)
@@ -324,10 +332,10 @@ class RobotAgent:
         return self._face(sought, now)
 
     def _seek_told_goal(self, now: float) -> tuple[float, float] | None:
-        """Search where a peer said the goal is (GR-5): the spots not looked at yet within
-        goal_search_radius of the told point, the nearest to it first; when none is
-        left, or goal_search_time has passed since arriving, the hint is spent and the
-        robot explores again."""
+        """Search where a peer said the goal is (GR-5): drive to the told point, then
+        search the spots not looked at yet, the nearest to the told point first; when
+        none is left, or goal_search_time has passed since arriving within
+        goal_search_radius of it, the hint is spent and the robot explores again."""
         cfg = self.config
         told = self.told_goal
         assert told is not None
@@ -342,20 +350,23 @@ class RobotAgent:
             or (math.floor(target[0] / c), math.floor(target[1] / c)) in self.coverage.seen
         ):
             target = self._next_search_point(told, now)
-        if target is None or now >= self._search_until:
+        searching = self._search_until != -math.inf
+        if target is None or (searching and now >= self._search_until):
             self.told_goal = None  # the hint did not pay off
             self.follower.clear()
             return self._explore(now)
         return self.follower.command(self.grid, self._pose, now, cfg.max_speed, cfg.max_turn)
 
     def _next_search_point(self, told: Point, now: float) -> Point | None:
+        # the search spreads out from the told point: an indexical reference names the
+        # grounding nearest the goal, which may lie some metres from it
         points = self.coverage.unsearched_targets(self.grid)
-        if len(points):
-            d = np.hypot(points[:, 0] - told[0], points[:, 1] - told[1])
-            near = d <= self.config.goal_search_radius
-            points, d = points[near], d[near]
-        if self._search_until == -math.inf:  # on the way: head for the told point itself
-            candidates = [told]
+        for _, p in self._failed_targets:  # places it could not reach lately
+            points = points[np.hypot(points[:, 0] - p[0], points[:, 1] - p[1]) > 0.5]
+        d = np.hypot(points[:, 0] - told[0], points[:, 1] - told[1])
+        gave_up_on_told = any(math.dist(told, p) <= 0.5 for _, p in self._failed_targets)
+        if self._search_until == -math.inf and not gave_up_on_told:
+            candidates = [told]  # on the way: head for the told point itself
         else:
             candidates = [
                 (float(points[i, 0]), float(points[i, 1])) for i in np.argsort(d, kind="stable")[:3]
@@ -426,6 +437,23 @@ class RobotAgent:
                 return
             self._failed_targets.append((now, target))
         self._explore_target = None
+
+    def _watch_progress(self, now: float) -> None:
+        """A robot that has a place to go but has not moved for a while gives that place
+        up (it may lie where the robot cannot get), so that it never waits forever."""
+        here = self._pose[:2]
+        if self._progress_mark is None or math.dist(here, self._progress_mark[1]) > 0.2:
+            self._progress_mark = (now, here)
+            return
+        if now - self._progress_mark[0] < self.config.stuck_time:
+            return
+        self._progress_mark = (now, here)
+        target = self._search_point or self._explore_target
+        if target is not None:
+            self._failed_targets.append((now, target))
+        self._search_point = None
+        self._explore_target = None
+        self.follower.clear()
 
     def _watch_blocked(self, status: str, now: float) -> None:
         """Pushed against something for a second: back off turning, and replan."""

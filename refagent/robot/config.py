@@ -51,8 +51,11 @@ class RobotConfig:
             close, and waits for it otherwise, m.
         goal_sight: how close the goal must be to be seen, m (the world's laser reads the
             goal marker within 1 m); the search counts a spot as looked at from this close.
-        goal_search_radius: around a heard goal, search points are drawn this far, m.
-        goal_search_time: seconds spent searching around a heard goal.
+        goal_search_radius: within this distance of a told goal the robot has arrived
+            and starts searching around it, m.
+        goal_search_time: seconds the search around a told goal may last.
+        stuck_time: a robot that has not moved 0.2 m in this many seconds while heading
+            somewhere gives that place up, s.
         replan_period: seconds between checks of the current path and exploration target.
         map_period: seconds between two sonar fusions into the map.
         peer_echo_radius: sonar echoes this close to a perceived robot are not mapped, m.
@@ -75,7 +78,8 @@ class RobotConfig:
     tow_distance: float = 2.5
     goal_sight: float = 1.0
     goal_search_radius: float = 2.0
-    goal_search_time: float = 60.0
+    goal_search_time: float = 300.0
+    stuck_time: float = 8.0
     replan_period: float = 3.0
     map_period: float = 0.5
     peer_echo_radius: float = 0.35

@@ -111,7 +111,11 @@ class PathFollower:
         self.unreachable = False
 
     def arrived(self, position: Point) -> bool:
-        return self.goal is not None and math.dist(position, self.goal) <= self.tolerance
+        """At the goal, or at the free stand-in the planner chose for a blocked goal."""
+        if self.goal is None:
+            return False
+        ends = [self.goal, self.path[-1]] if self.path else [self.goal]
+        return any(math.dist(position, end) <= self.tolerance for end in ends)
 
     def command(
         self, grid: OccupancyGrid, pose: Pose, now: float, max_v: float, max_w: float
@@ -120,9 +124,7 @@ class PathFollower:
         position = (pose[0], pose[1])
         if self.goal is None or self.unreachable or self.arrived(position):
             return (0.0, 0.0)
-        while (
-            self.path and math.dist(position, self.path[0]) <= self.tolerance and len(self.path) > 1
-        ):
+        while len(self.path) > 1 and math.dist(position, self.path[0]) <= self.tolerance:
             self.path.pop(0)
         if now - self._checked_at >= self.replan_period or not self.path:
             self._checked_at = now
