@@ -253,6 +253,13 @@ class Radio:
             self.stats.delivered[receiver] += 1
         return out
 
+    def clear(self) -> int:
+        """Drop every message still in flight (a new task begins, so none of them is
+        about it any more); returns how many were dropped."""
+        dropped = len(self._queue)
+        self._queue.clear()
+        return dropped
+
     @property
     def pending(self) -> int:
         """Number of copies queued and not yet delivered."""

@@ -137,6 +137,9 @@ def run_trial(task: TrialTask, progress: Progress | None = None) -> dict[str, An
             )
         for robot_id in world.active_ids:
             world.remove_robot(robot_id)
+        # messages of the last iteration (a finder's goal broadcast above all) must not
+        # reach robots that have begun the next one
+        world.radio.clear()
         for robot_id in ids:
             world.place_robot(robot_id, place.poses[robot_id])
             agents[robot_id].hook({"hook": "begin_iteration"})

@@ -198,3 +198,25 @@ def test_typed_validators_agree_with_the_full_schema() -> None:
         if fast is not None:
             assert fast.is_valid(item) == expected, item
     assert any(verdicts) and not all(verdicts)
+
+
+def test_clear_drops_messages_in_flight() -> None:
+    import numpy as np
+
+    from sim.radio import Radio, RadioConfig
+
+    radio = Radio(RadioConfig(), np.random.default_rng(0))
+    msg = {
+        "v": 1,
+        "type": "GOAL",
+        "sender": 1,
+        "receiver": "*",
+        "conv": "1.0.1",
+        "msg_id": 0,
+        "in_reply_to": None,
+        "body": {"ref": {"kind": "indexical", "label": 3}},
+    }
+    radio.send(0, 1, msg, {1: (0.0, 0.0), 2: (1.0, 0.0)})
+    assert radio.pending == 1
+    assert radio.clear() == 1
+    assert radio.deliver(1, {1, 2}) == {}
