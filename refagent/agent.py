@@ -10,12 +10,12 @@ core with its own behaviours.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from .hooks import answer_hook
 from .opening import OpeningPolicy
 from .protocol import GroundingStore, ProtocolCore, ProtocolParams
 
@@ -98,33 +98,12 @@ class ProtocolAgent:
         }
 
     def hook(self, request: Mapping[str, Any]) -> dict[str, Any]:
-        """A test hook (PORT-11). Raises ValueError for a request it cannot honour."""
-        name = request.get("hook")
-        if name == "list_groundings":
-            return {"groundings": [g.to_json() for g in self.store]}
-        if name == "create_grounding":
-            x, y = _number(request, "x"), _number(request, "y")
-            if "label" in request:
-                label = request["label"]
-                if label in self.store:
-                    raise ValueError(f"label {label} is already grounded")
-                grounding = self.store.insert(label, x, y, int(request.get("refcount", 1)))
-            else:
-                grounding, _ = self.store.make(x, y, self.core.rng)
-                if "refcount" in request:
-                    grounding = self.store.set_count(grounding.label, int(request["refcount"]))
-            return {"grounding": grounding.to_json()}
-        if name == "initiate":
-            protocol, peer = request.get("protocol"), request.get("peer")
-            if protocol not in ("label_at_meeting", "location_exchanger"):
-                raise ValueError(f"initiate: unknown protocol {protocol!r}")
-            if not isinstance(peer, int):
-                raise ValueError("initiate: peer must be an agent id")
-            return {"accepted": self.opening.request(self.core, protocol, peer)}
-        if name == "begin_iteration":
-            self.goal_broadcast = False
-            return {}
-        raise ValueError(f"unknown hook {name!r}")
+        """A test hook (PORT-11, PORT-12). Raises ValueError for a request it cannot
+        honour."""
+        return answer_hook(self.core, self.opening, request, self._begin_iteration)
+
+    def _begin_iteration(self) -> None:
+        self.goal_broadcast = False
 
     # ---- decisions -------------------------------------------------------------
     def _see_goal(self, markers: list[Mapping[str, Any]], now: float) -> None:
@@ -135,12 +114,6 @@ class ProtocolAgent:
                 self.core.broadcast_goal((marker["x"], marker["y"]), self.reference, now)
                 self.goal_broadcast = True
                 return
-
-def _number(request: Mapping[str, Any], key: str) -> float:
-    value = request.get(key)
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"{key} must be a finite number, got {value!r}")
-    return float(value)
 
 
 def make_protocol_agent(

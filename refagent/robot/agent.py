@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from refagent.brain import OccupancyGrid, Planner, spatial_entropy
+from refagent.hooks import answer_hook
 from refagent.opening import OpeningPolicy
 from refagent.protocol import (
     GoalHeard,
@@ -130,28 +131,8 @@ class RobotAgent:
         return {"messages": messages, "motion": {"kind": "drive", "v": command[0], "w": command[1]}}
 
     def hook(self, request: Mapping[str, Any]) -> dict[str, Any]:
-        name = request.get("hook")
-        if name == "list_groundings":
-            return {"groundings": [g.to_json() for g in self.store]}
-        if name == "create_grounding":
-            x, y = float(request["x"]), float(request["y"])
-            if "label" in request:
-                if request["label"] in self.store:
-                    raise ValueError(f"label {request['label']} is already grounded")
-                g = self.store.insert(int(request["label"]), x, y, int(request.get("refcount", 1)))
-            else:
-                g, _ = self.store.make(x, y, self.rng)
-            return {"grounding": g.to_json()}
-        if name == "initiate":
-            return {
-                "accepted": self.opening.request(
-                    self.core, str(request.get("protocol")), int(request.get("peer", -1))
-                )
-            }
-        if name == "begin_iteration":
-            self.begin_iteration()
-            return {}
-        raise ValueError(f"unknown hook {name!r}")
+        """A test hook (PORT-11, PORT-12); `begin_iteration` starts a new task."""
+        return answer_hook(self.core, self.opening, request, self.begin_iteration)
 
     # ---- perception and the map ------------------------------------------------
     def _map(self, sonar: Mapping[str, Any] | None, now: float) -> None:
