@@ -170,11 +170,6 @@ class Meeting(Conversation):
         self.agreed: int | None = None
         self.place_at_proposal: tuple[float, float] | None = None
 
-    @property
-    def reserved(self) -> tuple[int, ...]:
-        """Labels reserved by this conversation (LM-5)."""
-        return tuple(self.proposed)
-
     def _incoming_label(self) -> int:
         assert isinstance(self.message, LabelMeetingLocName | LabelMeetingAccept)
         return self.message.label

@@ -8,8 +8,8 @@ and arbitrates its behaviours into one wheel command (`drive`), in this priority
 2. a conversation holds the robot's motion (AG-11): stop, go to the demonstrated
    grounding, follow the demonstrator, or face it;
 3. a goal told by a peer and understood (GR-5): drive there, then search around it;
-4. explore: the nearest reachable frontier of its map, or a random known free point
-   once the map has none;
+4. search: the nearest spots it has not yet looked at closely enough to see the goal,
+   and the frontier of its map;
 with reactive obstacle avoidance over every moving command. The robot gives up the
 search `give_up_time` seconds into an iteration. It never imports the simulator: the
 same agent can drive a real robot through the port.
@@ -360,7 +360,7 @@ class RobotAgent:
         return None
 
     def _explore(self, now: float) -> tuple[float, float] | None:
-        """Frontier exploration; random free points once no frontier is left."""
+        """Search for the goal: spots not looked at yet and the map's frontier."""
         cfg = self.config
         position = self._pose[:2]
         stale = now - self._explore_chosen_at >= 5.0 * cfg.replan_period
