@@ -35,7 +35,7 @@ import numpy as np
 
 from refagent.brain.grid import OccupancyGrid
 from refagent.brain.quadtree import Point, QuadTree, decompose
-from refagent.brain.raster import BoolArray, segment_cells, segment_is_free
+from refagent.brain.raster import BoolArray, FloatArray, segment_cells, segment_is_free
 
 __all__ = [
     "Planner",
@@ -240,6 +240,20 @@ class PlannerConfig:
             so that every point of a free cell, not only its centre, is at least
             ``robot_radius`` from every occupied cell (a path may run anywhere inside the
             free cells it crosses).
+        direct_first: try the straight line first: when start and goal are free and the
+            segment between them crosses only free cells, it is the shortest path and is
+            returned without decomposing the map (most of a robot's plans go to a spot it
+            can see, and the decomposition is the planner's main cost).
+        narrow_radius: when no path keeps the full clearance, plan again with the
+            obstacles inflated by this radius only (metres; None: never). Sonar smears
+            a door jamb's echo into the doorway, and the full clearance of both jambs can
+            close a doorway the robot fits through.
+        reuse_updates: a decomposition is reused for new plans while the grid has had at
+            most this many updates (version steps) since it was built, provided the plan
+            it gives keeps clear on the current map; otherwise it is rebuilt and the plan
+            made again (0: rebuild on every change). The map changes with every sonar
+            reading, mostly far from the path, and the decomposition is the planner's
+            main cost.
     """
 
     robot_radius: float = 0.2
@@ -250,6 +264,9 @@ class PlannerConfig:
     margin_cells: int = 4
     densify_step: float | None = 0.1
     whole_cell_clearance: bool = True
+    direct_first: bool = True
+    narrow_radius: float | None = 0.2
+    reuse_updates: int = 40
 
     def __post_init__(self) -> None:
         for name in ("robot_radius", "start_escape", "goal_tolerance"):
@@ -264,41 +281,89 @@ class PlannerConfig:
             raise ValueError(f"PlannerConfig.densify_step must be > 0 or None, got {d!r}")
         if self.margin_cells < 0:
             raise ValueError(f"PlannerConfig.margin_cells must be >= 0, got {self.margin_cells}")
+        if self.reuse_updates < 0:
+            raise ValueError(f"PlannerConfig.reuse_updates must be >= 0, got {self.reuse_updates}")
+        n = self.narrow_radius
+        if n is not None and not (math.isfinite(n) and 0 <= n <= self.robot_radius):
+            raise ValueError(
+                f"PlannerConfig.narrow_radius must be None or in [0, robot_radius], got {n!r}"
+            )
+
+
+def _keeps_clear(blocked: BoolArray, path: Sequence[Point]) -> bool:
+    """Whether a path (cell units) crosses only free cells of ``blocked``, its first
+    segment excepted when it starts in a blocked cell (a start escaping the margin)."""
+    u, v = path[0]
+    first = 1 if blocked[math.floor(u), math.floor(v)] else 0
+    return all(
+        segment_is_free(blocked, a[0], a[1], b[0], b[1])
+        for a, b in itertools.pairwise(path[first:])
+    )
+
+
+#: The planning region's sides are whole multiples of this many cells.
+_REGION_BLOCK = 16
+
+
+@dataclass
+class _Level:
+    """The blocked map and decomposition cached for one inflation radius."""
+
+    radius: float
+    grid: OccupancyGrid | None = None
+    version: int = -1
+    region: tuple[int, int, int, int] | None = None
+    blocked: BoolArray | None = None
+    tree: QuadTree | None = None
+    tree_version: int = -1  # the grid version the tree was built from
 
 
 class Planner:
     """Plans on an :class:`OccupancyGrid` in the robot's own frame (metres).
 
-    The decomposition is cached: it is rebuilt only when the grid object, the planning
-    region or the blocked map changes (a new log-odds value that leaves every cell's
-    state as it was keeps the cache). :attr:`decompositions` counts the rebuilds.
+    A plan keeps the full clearance (:meth:`inflation_radius`) where it can; when no path
+    does, it is planned again with the obstacles inflated by ``narrow_radius`` only, and
+    a path stays valid (:meth:`is_path_free`) while it keeps that narrower clearance.
+
+    The blocked maps and decompositions are cached per inflation radius: one is rebuilt
+    only when the grid object, the planning region or that blocked map changes (a new
+    log-odds value that leaves every cell's state as it was keeps the cache).
+    :attr:`decompositions` counts the rebuilds, and :attr:`direct_plans` the plans the
+    straight line answered without one.
     """
 
     def __init__(self, config: PlannerConfig | None = None) -> None:
         self.config = config if config is not None else PlannerConfig()
         self.decompositions = 0
+        self.direct_plans = 0  # plans answered by the straight line (`direct_first`)
         self._grid: OccupancyGrid | None = None
-        self._version = -1
         self._region: tuple[int, int, int, int] | None = None
-        self._blocked: BoolArray | None = None
-        self._tree: QuadTree | None = None
+        self._levels: dict[float, _Level] = {}
 
     @property
     def decomposition(self) -> QuadTree | None:
-        """The cached quad-tree of the last plan or check, if any."""
-        return self._tree
+        """The cached quad-tree of the full clearance, if any."""
+        if self._grid is None:
+            return None
+        level = self._levels.get(self.inflation_radius(self._grid))
+        return None if level is None else level.tree
 
     def invalidate(self) -> None:
-        """Forget the cached decomposition (the next plan rebuilds it)."""
+        """Forget the cached maps and decompositions (the next plan rebuilds them)."""
         self._grid = None
         self._region = None
-        self._blocked = None
-        self._tree = None
+        self._levels.clear()
 
     def inflation_radius(self, grid: OccupancyGrid) -> float:
         """The radius, in metres, the planner inflates the grid's obstacles by."""
         extra = grid.resolution * math.sqrt(0.5) if self.config.whole_cell_clearance else 0.0
         return self.config.robot_radius + extra
+
+    def _radii(self, grid: OccupancyGrid) -> list[float]:
+        """The inflation radii plans are tried with, widest first."""
+        full = self.inflation_radius(grid)
+        narrow = self.config.narrow_radius
+        return [full] if narrow is None or narrow >= full else [full, narrow]
 
     def _region_for(
         self, grid: OccupancyGrid, points: Sequence[Point]
@@ -314,6 +379,14 @@ class Planner:
             if not grid.contains_cell(ci, cj):
                 i_lo, i_hi = min(i_lo, ci - m), max(i_hi, ci + m)
                 j_lo, j_hi = min(j_lo, cj - m), max(j_hi, cj + m)
+        # rounded out to whole blocks, so that the region (and with it the cached
+        # decomposition) changes only every few growths of the map
+        i_lo, j_lo = (
+            _REGION_BLOCK * (i_lo // _REGION_BLOCK),
+            _REGION_BLOCK * (j_lo // _REGION_BLOCK),
+        )
+        i_hi = _REGION_BLOCK * (i_hi // _REGION_BLOCK + 1) - 1
+        j_hi = _REGION_BLOCK * (j_hi // _REGION_BLOCK + 1) - 1
         limit = grid.config.max_cells
         if i_hi - i_lo + 1 > limit or j_hi - j_lo + 1 > limit:
             raise ValueError(f"planning region for {points!r} exceeds max_cells={limit}")
@@ -327,68 +400,120 @@ class Planner:
         return (i_lo, j_lo, i_hi - i_lo + 1, j_hi - j_lo + 1)
 
     def _blocked_map(
-        self, grid: OccupancyGrid, points: Sequence[Point]
+        self, grid: OccupancyGrid, points: Sequence[Point], radius: float | None = None
     ) -> tuple[tuple[int, int, int, int], BoolArray]:
-        """The inflated blocked map of the planning region, cached by grid version."""
+        """The blocked map of the planning region inflated by ``radius`` (the full
+        clearance by default), cached by grid version."""
         region = self._region_for(grid, points)
-        if (
-            grid is self._grid
-            and region == self._region
-            and grid.version == self._version
-            and self._blocked is not None
-        ):
-            return region, self._blocked
-        blocked = grid.blocked(
-            self.inflation_radius(grid), unknown_is_free=self.config.unknown_is_free, region=region
+        self._grid, self._region = grid, region
+        r = self.inflation_radius(grid) if radius is None else radius
+        level = self._levels.setdefault(r, _Level(r))
+        same_place = level.grid is grid and level.region == region
+        if same_place and grid.version == level.version and level.blocked is not None:
+            return region, level.blocked
+        blocked = grid.blocked(r, unknown_is_free=self.config.unknown_is_free, region=region)
+        if not same_place:
+            level.tree = None  # another region: the tree's cells do not match
+        elif level.tree is not None:
+            current = level.tree_version == level.version
+            if current and level.blocked is not None and np.array_equal(blocked, level.blocked):
+                level.tree_version = grid.version  # no cell changed: still current
+            elif grid.version - level.tree_version > self.config.reuse_updates:
+                level.tree = None  # too old to be worth trying
+        level.grid, level.version, level.region, level.blocked = (
+            grid,
+            grid.version,
+            region,
+            blocked,
         )
-        if not (
-            grid is self._grid
-            and region == self._region
-            and self._blocked is not None
-            and np.array_equal(blocked, self._blocked)
-        ):
-            self._tree = None  # the decomposition no longer matches the map
-        self._grid, self._version, self._region, self._blocked = grid, grid.version, region, blocked
         return region, blocked
 
-    def _prepare(
-        self, grid: OccupancyGrid, points: Sequence[Point]
-    ) -> tuple[tuple[int, int, int, int], BoolArray, QuadTree]:
-        """The blocked map and its decomposition (rebuilt only when the map changed)."""
-        region, blocked = self._blocked_map(grid, points)
-        if self._tree is None:
-            self._tree = decompose(blocked, max_leaf=self.config.max_leaf_cells)
+    def standable(self, grid: OccupancyGrid, points: FloatArray) -> BoolArray:
+        """For each row ``(x, y)`` of ``points`` (metres), whether the robot's centre may
+        stand there with the full clearance (points outside the stored map count as
+        unknown space). A target for which this is false can only be planned to a
+        stand-in, so callers choosing among many prefer those for which it is true."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        if pts.shape[0] == 0:
+            return np.zeros(0, dtype=np.bool_)
+        region, blocked = self._blocked_map(grid, [])
+        res = grid.resolution
+        ix = np.floor(pts[:, 0] / res).astype(np.int64) - region[0]
+        iy = np.floor(pts[:, 1] / res).astype(np.int64) - region[1]
+        inside = (ix >= 0) & (iy >= 0) & (ix < region[2]) & (iy < region[3])
+        out = np.full(pts.shape[0], self.config.unknown_is_free, dtype=np.bool_)
+        out[inside] = ~blocked[ix[inside], iy[inside]]
+        return out
+
+    def _tree(self, radius: float, blocked: BoolArray, *, fresh: bool = False) -> QuadTree:
+        """The decomposition for the cached blocked map of ``radius``: the cached one when
+        it is still worth trying (see ``reuse_updates``), a new one when ``fresh`` and the
+        cached one is out of date."""
+        level = self._levels[radius]
+        if level.tree is None or (fresh and level.tree_version != level.version):
+            level.tree = decompose(blocked, max_leaf=self.config.max_leaf_cells)
+            level.tree_version = level.version
             self.decompositions += 1
-        return region, blocked, self._tree
+        return level.tree
 
     def plan(self, grid: OccupancyGrid, start: Point, goal: Point) -> list[Point] | None:
         """Waypoints in metres from ``start`` to ``goal``, start first, goal (or its
-        stand-in, see the module docstring) last; None when the goal is unreachable."""
-        region, blocked, tree = self._prepare(grid, [start, goal])
+        stand-in, see the module docstring) last; None when the goal is unreachable even
+        with the narrow clearance."""
+        for radius in self._radii(grid):
+            path = self._plan_with(grid, start, goal, radius)
+            if path is not None:
+                return path
+        return None
+
+    def _plan_with(
+        self, grid: OccupancyGrid, start: Point, goal: Point, radius: float
+    ) -> list[Point] | None:
         res = grid.resolution
+        region, blocked = self._blocked_map(grid, [start, goal], radius)
         i0, j0 = region[0], region[1]
-        path = plan_on_blocked(
-            blocked,
-            (start[0] / res - i0, start[1] / res - j0),
-            (goal[0] / res - i0, goal[1] / res - j0),
-            tree=tree,
-            start_escape_cells=self.config.start_escape / res,
-            goal_tolerance_cells=self.config.goal_tolerance / res,
-            densify_step=None
-            if self.config.densify_step is None
-            else self.config.densify_step / res,
-        )
+        u0, v0 = start[0] / res - i0, start[1] / res - j0
+        u1, v1 = goal[0] / res - i0, goal[1] / res - j0
+        if self.config.direct_first and segment_is_free(blocked, u0, v0, u1, v1):
+            # the straight line is the shortest path (the check covers both end cells)
+            self.direct_plans += 1
+            return [(float(start[0]), float(start[1])), (float(goal[0]), float(goal[1]))]
+        level = self._levels[radius]
+        path = self._search(grid, blocked, (u0, v0), (u1, v1), self._tree(radius, blocked))
+        if level.tree_version != level.version and (
+            path is None or not _keeps_clear(blocked, path)
+        ):
+            # the reused decomposition is out of date where it matters: rebuild it
+            tree = self._tree(radius, blocked, fresh=True)
+            path = self._search(grid, blocked, (u0, v0), (u1, v1), tree)
         if path is None:
             return None
         out = [((u + i0) * res, (v + j0) * res) for u, v in path]
         out[0] = (float(start[0]), float(start[1]))  # exact, not round-tripped
         return out
 
+    def _search(
+        self, grid: OccupancyGrid, blocked: BoolArray, start: Point, goal: Point, tree: QuadTree
+    ) -> list[Point] | None:
+        """`plan_on_blocked` with this planner's settings (cell units)."""
+        cells = 1.0 / grid.resolution
+        return plan_on_blocked(
+            blocked,
+            start,
+            goal,
+            tree=tree,
+            start_escape_cells=self.config.start_escape * cells,
+            goal_tolerance_cells=self.config.goal_tolerance * cells,
+            densify_step=None
+            if self.config.densify_step is None
+            else self.config.densify_step * cells,
+        )
+
     def is_path_free(
         self, grid: OccupancyGrid, position: Point, remaining: Sequence[Point]
     ) -> bool:
         """Whether the way ``position`` -> ``remaining[0]`` -> ... -> ``remaining[-1]`` is
-        still free on the current map.
+        still free on the current map, with the narrowest clearance a plan may use.
 
         Every segment must cross only free cells of the inflated map, except that when the
         robot already stands in a blocked (inflated) cell, the first segment is checked
@@ -397,7 +522,8 @@ class Planner:
         if not remaining:
             return True
         points = [position, *remaining]
-        region, blocked = self._blocked_map(grid, points)  # no decomposition needed
+        radius = self._radii(grid)[-1]
+        region, blocked = self._blocked_map(grid, points, radius)  # no decomposition needed
         res = grid.resolution
         i0, j0 = region[0], region[1]
         uv = [(x / res - i0, y / res - j0) for x, y in points]

@@ -301,14 +301,20 @@ def _leaf_graph(
     cy = y0 + 0.5 * size
     weight = np.hypot(cx[a] - px, cy[a] - py) + np.hypot(cx[b] - px, cy[b] - py)
 
+    adj: dict[int, dict[int, dict[str, Any]]] = {k: {} for k in range(size.size)}
+    for ea, eb, w, qx, qy in zip(
+        a.tolist(), b.tolist(), weight.tolist(), px.tolist(), py.tolist(), strict=True
+    ):
+        data = {"weight": w, "portal": (qx, qy)}
+        adj[ea][eb] = data
+        adj[eb][ea] = data  # one data dict per undirected edge, as networkx keeps it
     graph = nx.Graph()
-    graph.add_nodes_from(range(size.size))
-    graph.add_edges_from(
-        (ea, eb, {"weight": w, "portal": (qx, qy)})
-        for ea, eb, w, qx, qy in zip(
-            a.tolist(), b.tolist(), weight.tolist(), px.tolist(), py.tolist(), strict=True
-        )
-    )
+    # Filled in networkx's documented dict-of-dict-of-dict layout (node -> neighbour ->
+    # edge data) directly: going through add_edges_from costs five times as much, and
+    # the planner rebuilds this graph each time the map changes. The pairs are distinct
+    # and both directions share one dict, which is all add_edges_from would ensure.
+    graph._adj.update(adj)
+    graph._node.update((k, {}) for k in range(size.size))
     component = np.full(size.size, -1, dtype=np.int64)
     for cid, members in enumerate(nx.connected_components(graph)):
         component[list(members)] = cid

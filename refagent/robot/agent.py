@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from refagent.brain import OccupancyGrid, Planner, spatial_entropy
+from refagent.brain import OccupancyGrid, Planner
 from refagent.hooks import answer_hook
 from refagent.opening import OpeningPolicy
 from refagent.protocol import (
@@ -39,10 +39,19 @@ from refagent.protocol import (
 
 from .config import RobotConfig
 from .navigation import Coverage, PathFollower, avoid, frontier_points, steer, wrap
+from .strategies import StrategyContext, make_strategy, places_to_ground, seen_markers
 
 __all__ = ["RobotAgent", "make_robot_agent"]
 
 Point = tuple[float, float]
+
+#: Metres of random score added to each exploration candidate, so that robots that
+#: stand together choose different places to search.
+EXPLORE_SPREAD = 1.0
+#: Exploration targets are at least this far (m): the spots on the way there are searched
+#: in passing, and a target next to the robot would be searched, and replaced, after a
+#: few centimetres.
+EXPLORE_MIN_DISTANCE = 1.2
 
 
 class RobotAgent:
@@ -62,11 +71,12 @@ class RobotAgent:
         self.follower = PathFollower(
             self.planner, self.config.waypoint_tolerance, self.config.replan_period
         )
-        self.opening = OpeningPolicy(meetings=self.config.strategy == "label_at_meeting")
+        self.strategy = make_strategy(self.config.strategy, self.config, rng)
+        self.opening = OpeningPolicy(meetings=self.strategy.opens_meetings)
         self.stats: Counter[str] = Counter()  # messages sent by type, groundings, cases
         self._protocol_motion: MotionRequest | None = None
         self._last_map = -math.inf
-        self._last_entropy = -math.inf
+        self._mapped_from: tuple[float, float, float] | None = None
         self._explore_target: Point | None = None
         self._explore_chosen_at = -math.inf
         self._failed_targets: list[tuple[float, Point]] = []
@@ -140,6 +150,14 @@ class RobotAgent:
         if sonar is None or now - self._last_map < self.config.map_period:
             return
         self._last_map = now
+        if self._mapped_from is not None:
+            mx, my, mt = self._mapped_from
+            if (
+                math.hypot(x - mx, y - my) < self.config.map_min_travel
+                and abs(wrap(theta - mt)) < self.config.map_min_turn
+            ):
+                return  # still where it last listened: the same echoes again
+        self._mapped_from = self._pose
         offset = float(sonar.get("offset", 0.0))
         angles, ranges = [], []
         for a, r in zip(sonar["angles"], sonar["ranges"], strict=True):
@@ -157,38 +175,24 @@ class RobotAgent:
         self.grid.mark_free_disk(x, y, self.config.robot_radius)
 
     def _see_markers(self, markers: list[Mapping[str, Any]], now: float) -> None:
-        x, y, _ = self._pose
-        for marker in markers:
-            mx, my = float(marker["x"]), float(marker["y"])
-            if marker["kind"] == "goal" and not self.found_goal:
+        """Make this step's groundings by the strategy, then handle a goal seen."""
+        seen = seen_markers(markers)
+        context = StrategyContext(
+            now, self._pose, self.grid, seen, self.core.conversation is not None, self.config
+        )
+        # grounding before the goal: a feature seen with the goal is grounded before the
+        # goal is announced, as when the host lists the goal marker last (the simulator)
+        for x, y, how in places_to_ground(self.strategy, context):
+            self._make_grounding(x, y, how)
+        for marker in seen:
+            if marker.kind == "goal" and not self.found_goal:
                 self.found_goal = True
                 if self.config.makes_groundings:  # the control group sends no goal messages
-                    self.core.broadcast_goal((mx, my), self.config.reference, now)
-            elif (
-                marker["kind"] == "feature"
-                and self.config.strategy == "environment_feature"
-                and self.core.conversation is None
-                and math.hypot(mx - x, my - y) <= self.config.feature_range
-            ):
-                self._make_grounding(mx, my, "feature")
-        if (
-            self.config.strategy == "spatial_entropy"
-            and now - self._last_entropy >= self.config.entropy_period
-        ):
-            self._last_entropy = now
-            if self.core.conversation is None:
-                entropy = spatial_entropy(
-                    self.grid,
-                    x,
-                    y,
-                    box_cells=self.config.entropy_box_cells,
-                    min_known_share=self.config.entropy_min_known_share,
-                )
-                if entropy > self.config.entropy_threshold:
-                    self._make_grounding(x, y, "entropy")
+                    self.core.broadcast_goal((marker.x, marker.y), self.config.reference, now)
 
     def _make_grounding(self, x: float, y: float, how: str) -> None:
-        # only called with no conversation held, so no label is reserved (LM-5)
+        # places_to_ground gives places only with no conversation held, so no label is
+        # reserved (LM-5)
         grounding, made = self.store.make(x, y, self.rng)
         if made:
             self.core.record(Grounded(how, None, grounding))
@@ -385,13 +389,19 @@ class RobotAgent:
         return (math.floor(target[0] / c), math.floor(target[1] / c)) in self.coverage.seen
 
     def _choose_explore_target(self, now: float) -> None:
-        """The next place to search: a coarse cell not looked at yet, or the frontier of
-        the map (beyond it lies space not even mapped); the nearest few, one drawn at
-        random so that robots spread out. Once everything is searched, start again."""
-        position = self._pose[:2]
+        """The next place to search: a coarse cell not looked at yet, or a point of the
+        map's frontier (beyond it lies space not even mapped) in such a cell. Candidates
+        are ranked by distance plus the cost of turning to face them, with a random
+        share added so that robots spread out; the best few are tried in that order.
+        Once everything is searched, start again."""
+        cfg = self.config
+        x, y, theta = self._pose
         self._failed_targets = [(t, p) for t, p in self._failed_targets if now - t < 30.0]
         points = np.concatenate(
-            (self.coverage.unsearched_targets(self.grid), frontier_points(self.grid))
+            (
+                self.coverage.unsearched_targets(self.grid),
+                self.coverage.unsearched(frontier_points(self.grid)),
+            )
         )
         if len(points) == 0 and self.coverage.seen:
             self.coverage.reset()
@@ -399,20 +409,23 @@ class RobotAgent:
         if len(points) == 0:
             self._explore_target = None
             return
-        d = np.hypot(points[:, 0] - position[0], points[:, 1] - position[1])
-        keep = d >= 0.5
+        dx, dy = points[:, 0] - x, points[:, 1] - y
+        d = np.hypot(dx, dy)
+        # places the robot can stand on, so that a plan there is often the straight line
+        keep = (d >= EXPLORE_MIN_DISTANCE) & self.planner.standable(self.grid, points)
         for _, p in self._failed_targets:
             keep &= np.hypot(points[:, 0] - p[0], points[:, 1] - p[1]) > 1.0
-        points, d = points[keep], d[keep]
-        if len(points) == 0:
+        if not keep.any():
             self._explore_target = None
             return
-        order = np.argsort(d, kind="stable")[:8]
-        candidates = [(float(points[i, 0]), float(points[i, 1])) for i in order]
-        start = int(self.rng.integers(0, len(candidates)))
-        for k in range(min(3, len(candidates))):
-            target = candidates[(start + k) % len(candidates)]
-            if self.follower.set_goal(self.grid, position, target, now):
+        points, d, dx, dy = points[keep], d[keep], dx[keep], dy[keep]
+        # turning on the spot to face a target costs time the robot could drive in
+        turn = np.abs((np.arctan2(dy, dx) - theta + math.pi) % (2.0 * math.pi) - math.pi)
+        score = d + turn * (cfg.max_speed / cfg.max_turn)
+        score = score + self.rng.uniform(0.0, EXPLORE_SPREAD, size=score.size)
+        for i in np.argsort(score, kind="stable")[:3].tolist():
+            target = (float(points[i, 0]), float(points[i, 1]))
+            if self.follower.set_goal(self.grid, (x, y), target, now):
                 self._explore_target = target
                 self._explore_chosen_at = now
                 return

@@ -17,9 +17,10 @@ from typing import Any
 from refagent.brain import GridConfig, PlannerConfig
 from refagent.protocol import ProtocolParams
 
+from .strategies import STRATEGIES, strategy_names
+
 __all__ = ["REFERENCES", "STRATEGIES", "RobotConfig", "RobotConfigError"]
 
-STRATEGIES = ("none", "label_at_meeting", "spatial_entropy", "environment_feature")
 REFERENCES = ("indexical", "symbolic")
 
 
@@ -32,8 +33,9 @@ class RobotConfig:
     """The reference robot's parameters.
 
     Attributes:
-        strategy: the grounding strategy, one of STRATEGIES ("none" is the control group:
-            it makes no groundings and sends no goal messages).
+        strategy: the grounding strategy: a built-in one of STRATEGIES ("none" is the
+            control group: it makes no groundings and sends no goal messages) or any
+            name registered with `register_strategy` (refagent.robot.strategies).
         reference: how the goal is told, "indexical" or "symbolic" (GR-2, GR-3).
         entropy_threshold: spatial entropy above which the spot is grounded (paper: 0.75).
         entropy_period: seconds between two entropy checks (paper: 10 s).
@@ -58,6 +60,10 @@ class RobotConfig:
             somewhere gives that place up, s.
         replan_period: seconds between checks of the current path and exploration target.
         map_period: seconds between two sonar fusions into the map.
+        map_min_travel: a robot that has moved less than this (m) and turned less than
+            `map_min_turn` (rad) since its last fusion skips the next one: standing still
+            it would hear the same echoes again.
+        map_min_turn: see `map_min_travel`.
         peer_echo_radius: sonar echoes this close to a perceived robot are not mapped, m.
     """
 
@@ -82,14 +88,18 @@ class RobotConfig:
     stuck_time: float = 8.0
     replan_period: float = 3.0
     map_period: float = 0.5
+    map_min_travel: float = 0.05
+    map_min_turn: float = 0.1
     peer_echo_radius: float = 0.35
     protocol: ProtocolParams = field(default_factory=ProtocolParams.default)
     grid: GridConfig = field(default_factory=GridConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
 
     def __post_init__(self) -> None:
-        if self.strategy not in STRATEGIES:
-            raise RobotConfigError(f"strategy must be one of {STRATEGIES}, got {self.strategy!r}")
+        if self.strategy not in strategy_names():  # the built-ins and any registered
+            raise RobotConfigError(
+                f"strategy must be one of {strategy_names()}, got {self.strategy!r}"
+            )
         if self.reference not in REFERENCES:
             raise RobotConfigError(f"reference must be one of {REFERENCES}, got {self.reference!r}")
         for f in fields(self):

@@ -29,14 +29,17 @@ def wrap(angle: float) -> float:
 def steer(
     pose: Pose, target: Point, max_v: float, max_w: float, slow_within: float = 0.5
 ) -> Command:
-    """A wheel command that turns toward `target` and drives when roughly facing it."""
+    """A wheel command that turns toward `target` and drives when roughly facing it,
+    slowing down within `slow_within` metres of it (0: no slowing down)."""
     dx, dy = target[0] - pose[0], target[1] - pose[1]
     distance = math.hypot(dx, dy)
     error = wrap(math.atan2(dy, dx) - pose[2])
     w = max(-max_w, min(max_w, 2.0 * error))
     if abs(error) > math.radians(60):
         return (0.0, w)  # turn on the spot first
-    v = max_v * math.cos(error) ** 2 * min(1.0, distance / slow_within)
+    v = max_v * math.cos(error) ** 2
+    if slow_within > 0.0:
+        v *= min(1.0, distance / slow_within)
     return (v, w)
 
 
@@ -47,26 +50,46 @@ def avoid(
     distance: float,
     max_w: float,
 ) -> Command:
-    """Reactive avoidance layered over any command: slow down when something is ahead,
-    and turn toward the more open side when it is closer than `distance`."""
+    """Reactive avoidance layered over any command: slow down when something is close
+    straight ahead, and turn toward the more open side when it is closer than `distance`
+    ahead, or closer than `SIDE_SHARE` of it off the bow.
+
+    Only transducers aimed within 15 degrees of ahead slow the robot down: an oblique one
+    hears a wall the robot is merely driving along, and slowing for that would keep it
+    crawling through every doorway and corridor (the planned path already keeps clear of
+    the mapped walls; this layer is for what the map misses, other robots above all)."""
     v, w = command
     if v <= 0.0 or not angles:
         return command
-    front_left = front_right = math.inf
+    ahead = left = right = math.inf
     for a, r in zip(angles, ranges, strict=True):
-        if r is None or abs(wrap(a)) > math.radians(35):
+        if r is None:
+            continue
+        off = abs(wrap(a))
+        if off <= _AHEAD:
+            ahead = min(ahead, r)
+        elif off <= _BOW:
+            r = r / SIDE_SHARE  # as near as an echo ahead this much closer
+        else:
             continue
         if a >= 0:
-            front_left = min(front_left, r)
+            left = min(left, r)
         else:
-            front_right = min(front_right, r)
-    nearest = min(front_left, front_right)
-    if nearest < distance:
-        turn = max_w if front_left > front_right else -max_w
+            right = min(right, r)
+    if min(left, right) < distance:
+        turn = max_w if left > right else -max_w
         return (0.0, turn)
-    if nearest < 2.0 * distance:
-        v *= (nearest - distance) / distance
+    if ahead < 2.0 * distance:
+        v *= (ahead - distance) / distance
     return (v, w)
+
+
+#: Transducers this close to ahead count as ahead; those up to `_BOW` as off the bow.
+_AHEAD = math.radians(15.0)
+_BOW = math.radians(35.0)
+#: An echo off the bow makes the robot turn away when closer than this share of the
+#: avoidance distance.
+SIDE_SHARE = 0.6
 
 
 def frontier_points(grid: OccupancyGrid) -> np.ndarray:
@@ -133,7 +156,9 @@ class PathFollower:
                 self.unreachable = True
                 return (0.0, 0.0)
             self.path = list(path[1:]) or [self.goal]
-        return steer(pose, self.path[0], max_v, max_w)
+        # slow down for the end of the path only: a waypoint on the way is driven through
+        last = len(self.path) == 1
+        return steer(pose, self.path[0], max_v, max_w, slow_within=0.5 if last else 0.0)
 
 
 class Coverage:
@@ -163,6 +188,16 @@ class Coverage:
             for j in range(math.floor((y - reach) / c), math.floor((y + reach) / c) + 1):
                 if math.hypot((i + 0.5) * c - x, (j + 0.5) * c - y) <= reach:
                     self.seen.add((i, j))
+
+    def unsearched(self, points: np.ndarray) -> np.ndarray:
+        """The points (rows of metres) that lie in coarse cells not searched yet."""
+        if len(points) == 0 or not self.seen:
+            return points
+        ci = np.floor(points[:, 0] / self.cell).astype(np.int64).tolist()
+        cj = np.floor(points[:, 1] / self.cell).astype(np.int64).tolist()
+        keep = np.array([(a, b) not in self.seen for a, b in zip(ci, cj, strict=True)])
+        out: np.ndarray = points[keep]
+        return out
 
     def unsearched_targets(self, grid: OccupancyGrid) -> np.ndarray:
         """One free map point in each coarse cell not searched yet (metres)."""

@@ -328,12 +328,75 @@ def test_goal_in_unknown_space_beyond_the_map() -> None:
     planner = Planner()
     path = planner.plan(grid, (0.0, 0.0), (6.0, -5.0))
     assert path is not None and path[-1] == pytest.approx((6.0, -5.0))
-    # checking the path from a point along it reuses the decomposition
+    # open unknown space: the straight line answers, with no decomposition
+    assert len(path) == 2 and planner.direct_plans == 1 and planner.decompositions == 0
     mid = (0.5 * (path[0][0] + path[-1][0]), 0.5 * (path[0][1] + path[-1][1]))
     assert planner.is_path_free(grid, mid, path[-1:])
+    # around an obstacle in unknown space the quad-tree plans, once for both queries
+    grid.mark_occupied(3.0, -2.5)
+    path = planner.plan(grid, (0.0, 0.0), (6.0, -5.0))
+    assert path is not None and len(path) > 2 and planner.decompositions == 1
+    assert planner.is_path_free(grid, path[1], path[2:])
+    assert planner.plan(grid, path[1], (6.0, -5.0)) is not None
     assert planner.decompositions == 1
     cautious = Planner(PlannerConfig(unknown_is_free=False))
     assert cautious.plan(grid, (0.0, 0.0), (6.0, -5.0)) is None
+
+
+def test_a_doorway_narrowed_by_sonar_smear_is_planned_with_the_narrow_clearance() -> None:
+    # a 0.6 m doorway: with the full clearance (0.27 m each side) no path fits through,
+    # with the bare robot radius (0.2 m) one does; without the fallback none is found
+    # (the map is whole planning blocks, so that no unknown margin leads round the wall)
+    occ = np.zeros((64, 32), dtype=bool)
+    occ[31:33, :] = True  # a wall across x = -0.1 .. 0.1
+    occ[31:33, 13:19] = False  # the doorway, y = -0.3 .. 0.3
+    grid = OccupancyGrid.from_occupancy(occ, (-32, -16))
+    start, goal = (-2.0, 0.0), (2.0, 0.5)
+    strict = Planner(PlannerConfig(narrow_radius=None))
+    assert strict.plan(grid, start, goal) is None
+    planner = Planner()
+    path = planner.plan(grid, start, goal)
+    assert path is not None and path[-1] == pytest.approx(goal)
+    assert planner.is_path_free(grid, path[0], path[1:])
+    # the path keeps the narrow clearance from every occupied cell centre
+    for a, b in itertools.pairwise(path):
+        for t in np.linspace(0.0, 1.0, 50):
+            x, y = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
+            ix, iy = np.nonzero(occ)
+            cx, cy = (ix - 32 + 0.5) * 0.1, (iy - 16 + 0.5) * 0.1
+            assert np.hypot(cx - x, cy - y).min() >= 0.2 - 1e-9
+    with pytest.raises(ValueError, match="narrow_radius"):
+        PlannerConfig(narrow_radius=0.5)
+
+
+def test_a_recent_decomposition_is_reused_while_its_plans_keep_clear() -> None:
+    grid = two_rooms()
+    planner = Planner()
+    start, goal = (-1.5, 1.2), (1.5, -1.2)
+    path = planner.plan(grid, start, goal)
+    assert path is not None and planner.decompositions == 1
+    # a change far from the way: the old decomposition still gives a clear plan
+    grid.mark_occupied(-2.5, -1.8)
+    again = planner.plan(grid, start, goal)
+    assert again is not None and planner.decompositions == 1
+    assert planner.is_path_free(grid, again[0], again[1:])
+    assert min(y for _, y in again) < -0.5  # through the lower door
+    # close that door: the plan the old decomposition gives is not clear, so the
+    # planner rebuilds and goes through the upper door
+    for k in range(8):
+        grid.mark_occupied(0.05, -1.35 + 0.1 * k)
+    rerouted = planner.plan(grid, start, goal)
+    assert rerouted is not None and planner.decompositions == 2
+    assert max(y for _, y in rerouted) > 0.5
+    assert planner.is_path_free(grid, rerouted[0], rerouted[1:])
+    fresh = Planner().plan(grid, start, goal)
+    assert rerouted == fresh
+    # with reuse off, every change rebuilds
+    strict = Planner(PlannerConfig(reuse_updates=0))
+    strict.plan(grid, start, goal)
+    grid.mark_occupied(-2.5, 1.8)
+    strict.plan(grid, start, goal)
+    assert strict.decompositions == 2
 
 
 def test_same_input_same_path_and_bad_input_is_refused() -> None:
