@@ -149,7 +149,7 @@ def on_files(files: Files, config: MkDocsConfig) -> Files:
     return files
 
 
-_CLAUSE_RE = re.compile(r"\b(?:MSG|KB|AG|LM|LX|CR|GR|CV|PORT)-\d+\b")
+_CLAUSE_RE = re.compile(r"\b(?:MSG|KB|AG|LM|LX|CR|GR|CV|GS|PORT)-\d+\b")
 _TAG_RE = re.compile(r"(<[^>]+>)")
 _NO_LINK = {"a", "code", "pre", "h1", "h2", "h3", "h4", "h5", "h6"}
 

@@ -45,7 +45,7 @@ GENERATED_NOTE = (
 
 # ---- anchors and links ---------------------------------------------------------
 # Clause IDs (LM-6, PORT-10), transition IDs (LM.I01), decision-table rows (CR.C1.TIE).
-CLAUSE_RE = re.compile(r"\b(?:MSG|KB|AG|LM|LX|CR|GR|CV|PORT)-\d+\b")
+CLAUSE_RE = re.compile(r"\b(?:MSG|KB|AG|LM|LX|CR|GR|CV|GS|PORT)-\d+\b")
 TRANSITION_RE = re.compile(r"\b(?:LM|LX)\.[A-Z]\d{2}\b")
 ROW_RE = re.compile(r"\bCR\.[A-Z0-9]+\.[A-Z]+\b")
 _ANY_ID_RE = re.compile(f"{ROW_RE.pattern}|{TRANSITION_RE.pattern}|{CLAUSE_RE.pattern}")
@@ -109,7 +109,7 @@ def _code(text: object) -> str:
 
 
 # ---- clause pages (protocol.md, port.md) ------------------------------------------
-_CLAUSE_START_RE = re.compile(r"^- \*\*((?:MSG|KB|AG|LM|LX|CR|GR|CV|PORT)-\d+)\*\*")
+_CLAUSE_START_RE = re.compile(r"^- \*\*((?:MSG|KB|AG|LM|LX|CR|GR|CV|GS|PORT)-\d+)\*\*")
 
 
 def render_clauses(source: str, page: str, intro: str) -> str:

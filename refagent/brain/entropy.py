@@ -49,21 +49,27 @@ class EntropyReading:
 def box_entropy(states: Int8Array, min_known_share: float = MIN_KNOWN_SHARE) -> float:
     """Entropy of a box of :class:`CellState` codes.
 
-    Contract (cited by the spec): only known cells count. ``p`` is the share of OCCUPIED
-    cells among the FREE and OCCUPIED cells of the box, and the entropy is the binary
-    entropy ``H(p)``; UNKNOWN cells are left out of both counts. When fewer than
-    ``min_known_share`` of all the box's cells are known (default 0.5), too little has been
+    Contract (spec clause GS-2): ``p`` is the share of the box's cells that are not FREE
+    (OCCUPIED or UNKNOWN), and the entropy is the binary entropy ``H(p)``. When fewer than
+    ``min_known_share`` of the box's cells are known (default 0.5), too little has been
     seen to judge the place and the entropy is 0.
+
+    Why unknown cells count with the occupied ones: sonar draws a wall as a line one or two
+    cells thick and never sees behind it or inside an obstacle, so the solid part of a
+    place shows in the map as occupied cells backed by unknown ones. Counting occupied
+    cells among known cells only would make a robot beside a wall read a box about one
+    tenth occupied (H = 0.47) and almost never pass the paper's 0.75; counted this way, a
+    doorway, a corner or a cluttered spot reads as mixed and open floor as plain.
     """
     if not 0.0 <= min_known_share <= 1.0:
         raise ValueError(f"min_known_share must be in [0, 1], got {min_known_share!r}")
     if states.size == 0:
         raise ValueError("the box holds no cells")
-    occupied = int(np.count_nonzero(states == CellState.OCCUPIED))
-    known = occupied + int(np.count_nonzero(states == CellState.FREE))
+    free = int(np.count_nonzero(states == CellState.FREE))
+    known = free + int(np.count_nonzero(states == CellState.OCCUPIED))
     if known == 0 or known < min_known_share * states.size:
         return 0.0
-    return binary_entropy(occupied / known)
+    return binary_entropy(1.0 - free / states.size)
 
 
 def entropy_box(
@@ -127,8 +133,8 @@ def spatial_entropy(
     """The spatial entropy (bits, in [0, 1]) of the box around the robot at ``(x, y)``.
 
     A pure function of the map and the position: the box is :func:`entropy_box`, the
-    entropy :func:`box_entropy` (known cells only; 0 when under ``min_known_share`` of the
-    box is known).
+    entropy :func:`box_entropy` (the share of cells not free; 0 when under
+    ``min_known_share`` of the box is known).
     """
     return spatial_entropy_reading(
         grid, x, y, box_cells=box_cells, min_known_share=min_known_share

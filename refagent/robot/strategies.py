@@ -17,7 +17,7 @@ rules, which `places_to_ground` (the function the robot calls) enforces with a
 `StrategyError`:
 
 - it returns no place while a conversation is held (``context.in_conversation``), since
-  a conversation may hold labels the new grounding must not take (LM-5); it is still
+  a conversation may hold labels the new grounding must not take (GS-1, LM-5); it is still
   called then, so that a timer of its own can run on;
 - it does not change the map (``context.grid``) or anything else in the context;
 - each ``how`` is a short lowercase name (it becomes the robot's ``grounded_<how>``
@@ -27,10 +27,10 @@ Randomness: the factory receives the robot's generator. The built-in strategies 
 nothing from it (a made grounding draws its label inside ``store.make``); a strategy
 that draws shares the robot's stream, so its draws are as repeatable as the robot's.
 
-The registry maps names to factories: the built-in `STRATEGIES` ("none", the control
-group, "label_at_meeting", "spatial_entropy", "environment_feature") are always
-registered; `register_strategy` adds one of your own, after which a `RobotConfig`
-accepts its name.
+The registry maps names to factories: the built-in `STRATEGIES` are always registered:
+"none" (the control group), "label_at_meeting" (LM-1), "spatial_entropy" (GS-2) and
+"environment_feature" (GS-3). `register_strategy` adds one of your own, after which a
+`RobotConfig` accepts its name.
 """
 
 from __future__ import annotations

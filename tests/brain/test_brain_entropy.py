@@ -42,16 +42,20 @@ def test_uniform_free_box_has_zero_entropy() -> None:
 def test_half_occupied_box_has_entropy_one() -> None:
     occ = np.zeros((40, 40), dtype=bool)
     occ[:, 20:] = True  # occupied for y >= 0
-    known = np.ones((40, 40), dtype=bool)
-    known[:, 12] = False  # the box's bottom row (cells y = -8) unknown: 7 rows each side
-    grid = grid_of(occ, known)
+    grid = grid_of(occ)
     reading = spatial_entropy_reading(grid, 0.05, -0.05)  # robot in cell (0, -1)
     assert reading.box == (-7, -8, 7, 6)
+    assert reading.known_cells == 225 and reading.occupied_cells == 15 * 7
+    assert reading.entropy == pytest.approx(binary_entropy(105 / 225))
+    # unknown cells count as not free: the bottom row unknown makes it half and half
+    known = np.ones((40, 40), dtype=bool)
+    known[:, 12] = False
+    reading = spatial_entropy_reading(grid_of(occ, known), 0.05, -0.05)
     assert reading.known_cells == 15 * 14 and reading.occupied_cells == 15 * 7
-    assert reading.entropy == pytest.approx(1.0)
+    assert reading.entropy == pytest.approx(binary_entropy(120 / 225))
 
 
-def test_unknown_cells_do_not_count_and_too_little_known_gives_zero() -> None:
+def test_unknown_cells_count_as_not_free_and_too_little_known_gives_zero() -> None:
     occ = np.zeros((40, 40), dtype=bool)
     occ[20:, 20:] = True
     known = np.zeros((40, 40), dtype=bool)
@@ -63,12 +67,14 @@ def test_unknown_cells_do_not_count_and_too_little_known_gives_zero() -> None:
     assert reading.box == (-7, -7, 7, 7)
     assert reading.known_cells == 15 * 9
     assert reading.occupied_cells == 8 * 5  # x cells 0..7, y cells 0..4
-    assert reading.entropy == pytest.approx(binary_entropy(40 / 135))
+    # not free: the 40 occupied cells and the 90 unknown ones
+    assert reading.entropy == pytest.approx(binary_entropy(130 / 225))
     # with only 40 % of the box known the place is not judged
     sparse = known.copy()
     sparse[13:28, 22:25] = False
     assert spatial_entropy(grid_of(occ, sparse), 0.05, 0.05) == 0.0
-    assert spatial_entropy(grid_of(occ, sparse), 0.05, 0.05, min_known_share=0.3) > 0.5
+    lenient = spatial_entropy(grid_of(occ, sparse), 0.05, 0.05, min_known_share=0.3)
+    assert lenient == pytest.approx(binary_entropy((16 + 135) / 225))
     states = np.full((15, 15), CellState.UNKNOWN, dtype=np.int8)
     assert box_entropy(states) == 0.0
 
