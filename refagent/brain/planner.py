@@ -262,7 +262,7 @@ class PlannerConfig:
     goal_tolerance: float = 0.5
     max_leaf_cells: int | None = 16
     margin_cells: int = 4
-    densify_step: float | None = 0.1
+    densify_step: float | None = 0.3
     whole_cell_clearance: bool = True
     direct_first: bool = True
     narrow_radius: float | None = 0.2

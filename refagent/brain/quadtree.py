@@ -315,7 +315,30 @@ def _leaf_graph(
     # and both directions share one dict, which is all add_edges_from would ensure.
     graph._adj.update(adj)
     graph._node.update((k, {}) for k in range(size.size))
-    component = np.full(size.size, -1, dtype=np.int64)
-    for cid, members in enumerate(nx.connected_components(graph)):
-        component[list(members)] = cid
-    return graph, component
+    return graph, _components(size.size, a, b)
+
+
+def _components(n: int, a: IntArray, b: IntArray) -> IntArray:
+    """Connected-component ids (0, 1, ... in order of each component's smallest node) of
+    ``n`` nodes joined by the undirected edges ``a[k] - b[k]``.
+
+    Vectorised union-find: every edge hooks the larger of its two roots under the smaller,
+    then pointer jumping flattens the forest; repeated until every edge joins one root.
+    A handful of numpy passes instead of a breadth-first search in Python, which cost as
+    much as the rest of the decomposition.
+    """
+    parent = np.arange(n, dtype=np.int64)
+    while True:
+        ra, rb = parent[a], parent[b]
+        apart = ra != rb
+        if not apart.any():
+            break
+        lo, hi = np.minimum(ra[apart], rb[apart]), np.maximum(ra[apart], rb[apart])
+        np.minimum.at(parent, hi, lo)  # pointers only ever go to smaller ids: no cycles
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+    _, ids = np.unique(parent, return_inverse=True)
+    return ids.astype(np.int64)

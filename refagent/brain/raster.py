@@ -8,6 +8,7 @@ calling these functions, so the geometry is written once.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -109,8 +110,49 @@ def segment_cells(x0: float, y0: float, x1: float, y1: float) -> tuple[IntArray,
 def segment_is_free(blocked: BoolArray, x0: float, y0: float, x1: float, y1: float) -> bool:
     """True when no cell the segment crosses (see :func:`segment_cells`) is blocked and the
     whole segment lies inside the array (cells outside count as blocked)."""
-    ix, iy = segment_cells(x0, y0, x1, y1)
+    for value in (x0, y0, x1, y1):
+        if not math.isfinite(value):
+            raise ValueError(f"segment end points must be finite, got {(x0, y0, x1, y1)!r}")
+    crossings = abs(math.floor(x1) - math.floor(x0)) + abs(math.floor(y1) - math.floor(y0))
     nx, ny = blocked.shape
+    if crossings <= _SHORT_SEGMENT:
+        # short segments, the planner's smoothing checks above all, are walked in plain
+        # Python: numpy's per-call cost is many times the work on a dozen cells
+        cells = _segment_cells_list(x0, y0, x1, y1)
+        for i, j in cells:
+            if not (0 <= i < nx and 0 <= j < ny):
+                return False
+        return not any(blocked[i, j] for i, j in cells)
+    ix, iy = segment_cells(x0, y0, x1, y1)
     if ix.min() < 0 or iy.min() < 0 or ix.max() >= nx or iy.max() >= ny:
         return False
     return not bool(blocked[ix, iy].any())
+
+
+#: Segments crossing at most this many grid lines are walked by `_segment_cells_list`.
+_SHORT_SEGMENT = 40
+
+
+def _segment_cells_list(x0: float, y0: float, x1: float, y1: float) -> list[tuple[int, int]]:
+    """:func:`segment_cells` as a list of ``(ix, iy)``, computed with the same floating-
+    point operations in the same order, so that both give the same cells bit for bit
+    (a test checks it)."""
+    dx = x1 - x0
+    dy = y1 - y0
+    t = [0.0, 1.0]
+    if dx != 0.0:
+        t += [(k - x0) / dx for k in range(math.floor(min(x0, x1)) + 1, math.ceil(max(x0, x1)))]
+    if dy != 0.0:
+        t += [(k - y0) / dy for k in range(math.floor(min(y0, y1)) + 1, math.ceil(max(y0, y1)))]
+    t.sort()
+    mids = [(a + b) * 0.5 for a, b in itertools.pairwise(t) if b - a > _CORNER_EPS]
+    if not mids:
+        mids = [0.5]
+    cells = [(math.floor(x0 + m * dx), math.floor(y0 + m * dy)) for m in mids]
+    first = (math.floor(x0), math.floor(y0))
+    last = (math.floor(x1), math.floor(y1))
+    if cells[0] != first:
+        cells.insert(0, first)
+    if cells[-1] != last:
+        cells.append(last)
+    return cells

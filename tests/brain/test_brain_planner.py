@@ -24,6 +24,7 @@ from refagent.brain import (
     segment_is_free,
     smooth_path,
 )
+from refagent.brain.raster import _segment_cells_list
 
 Point = tuple[float, float]
 
@@ -150,6 +151,29 @@ def test_segment_cells_is_the_exact_four_connected_traversal(seg: tuple[float, .
     diagonal = sum(1 for dx, dy in steps if dx and dy)
     expected = 1 + abs(cells[-1][0] - cells[0][0]) + abs(cells[-1][1] - cells[0][1])
     assert len(cells) == expected or diagonal > 0
+
+
+#: coordinates as the planner makes them: arbitrary floats, and cell corners and centres
+_coords = st.one_of(
+    st.floats(-3.0, 30.0, allow_nan=False),
+    st.integers(-6, 60).map(lambda k: k * 0.5),
+)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.tuples(_coords, _coords, _coords, _coords), st.integers(0, 2**32 - 1))
+def test_the_short_segment_walk_equals_the_vectorised_traversal(
+    seg: tuple[float, float, float, float], seed: int
+) -> None:
+    x0, y0, x1, y1 = seg
+    ix, iy = segment_cells(x0, y0, x1, y1)
+    assert _segment_cells_list(x0, y0, x1, y1) == list(
+        zip(ix.tolist(), iy.tolist(), strict=True)
+    )
+    blocked = np.random.default_rng(seed).random((28, 28)) < 0.05
+    inside = ix.min() >= 0 and iy.min() >= 0 and ix.max() < 28 and iy.max() < 28
+    expected = bool(inside and not blocked[ix, iy].any())
+    assert segment_is_free(blocked, x0, y0, x1, y1) == expected
 
 
 @settings(max_examples=120, deadline=None)
