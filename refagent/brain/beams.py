@@ -13,13 +13,22 @@ and the result equals the exact update; a test holds them equal.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["ANGLE_BINS", "SUBCELLS", "BeamTemplate", "angle_bin", "apex_margin", "beam_template"]
+__all__ = [
+    "ANGLE_BINS",
+    "SUBCELLS",
+    "BeamTemplate",
+    "TemplateSet",
+    "angle_bin",
+    "apex_margin",
+    "beam_template",
+    "beam_templates",
+]
 
 ANGLE_BINS = 360
 SUBCELLS = 2  # sub-positions of the apex per cell along each axis
@@ -31,11 +40,34 @@ FloatArray = npt.NDArray[np.float64]
 @dataclass(frozen=True)
 class BeamTemplate:
     """Candidate cells of one quantised cone: offsets from the apex cell, and their
-    distance from the quantised apex, ascending."""
+    distance from the quantised apex, ascending (also as a list, for `bisect`)."""
 
     di: IntArray
     dj: IntArray
     dist: FloatArray
+    dist_list: list[float] = field(repr=False, compare=False)
+
+
+class TemplateSet:
+    """The templates of one (resolution, width, reach), looked up by direction bin and
+    apex sub-position without hashing the floats at every beam."""
+
+    def __init__(self, resolution: float, beam_width: float, reach: float) -> None:
+        self._key = (resolution, beam_width, reach)
+        self._by_bin: dict[tuple[int, int, int], BeamTemplate] = {}
+
+    def get(self, angle_bin: int, sub_i: int, sub_j: int) -> BeamTemplate:
+        key = (angle_bin, sub_i, sub_j)
+        tpl = self._by_bin.get(key)
+        if tpl is None:
+            tpl = self._by_bin[key] = beam_template(angle_bin, sub_i, sub_j, *self._key)
+        return tpl
+
+
+@lru_cache(maxsize=64)
+def beam_templates(resolution: float, beam_width: float, reach: float) -> TemplateSet:
+    """The shared `TemplateSet` of these settings."""
+    return TemplateSet(resolution, beam_width, reach)
 
 
 def apex_margin(resolution: float) -> float:
@@ -72,4 +104,5 @@ def beam_template(
     keep = (dist <= reach + margin) & (angle <= beam_width / 2.0 + slack)
     keep[(di == 0) & (dj == 0)] = True  # the apex cell itself, whatever the angle
     order = np.argsort(dist[keep], kind="stable")
-    return BeamTemplate(di[keep][order], dj[keep][order], dist[keep][order])
+    sorted_dist = dist[keep][order]
+    return BeamTemplate(di[keep][order], dj[keep][order], sorted_dist, sorted_dist.tolist())

@@ -35,6 +35,7 @@ Array layout: arrays returned by this module are indexed ``[ix, iy]`` (x first),
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -43,7 +44,7 @@ from enum import IntEnum
 import numpy as np
 import numpy.typing as npt
 
-from refagent.brain.beams import SUBCELLS, angle_bin, apex_margin, beam_template
+from refagent.brain.beams import SUBCELLS, angle_bin, apex_margin, beam_templates
 from refagent.brain.raster import inflate
 
 FloatArray = npt.NDArray[np.float64]
@@ -382,40 +383,50 @@ class OccupancyGrid:
         hit_half = min(half, cfg.hit_width / 2.0)
         clear = max_r if cfg.free_clear_range is None else min(cfg.free_clear_range, max_r)
         margin = apex_margin(res)
+        # only the part of the cone within free_width or hit_width of the axis is ever
+        # changed, so the candidates need cover no more
+        touched_width = min(width, max(cfg.free_width, cfg.hit_width))
+        templates = beam_templates(res, touched_width, max_r + half_t)
         cells_i: list[IntArray] = []
         cells_j: list[IntArray] = []
+        apex_i: list[int] = []
+        apex_j: list[int] = []
         per_beam: list[tuple[float, float, float, float, float, float]] = []
         counts: list[int] = []
         for a, r in zip(ang.tolist(), rng.tolist(), strict=True):
             phi = theta + a
-            sx = x + mount * math.cos(phi)
-            sy = y + mount * math.sin(phi)
+            cos_phi, sin_phi = math.cos(phi), math.sin(phi)
+            sx = x + mount * cos_phi
+            sy = y + mount * sin_phi
             ci, cj = math.floor(sx / res), math.floor(sy / res)
             sub_i = min(SUBCELLS - 1, int((sx / res - ci) * SUBCELLS))
             sub_j = min(SUBCELLS - 1, int((sy / res - cj) * SUBCELLS))
             echo = r < max_r
             reach = r + half_t if echo else clear
-            tpl = beam_template(angle_bin(phi), sub_i, sub_j, res, width, max_r + half_t)
-            n = int(np.searchsorted(tpl.dist, reach + margin, side="right"))
-            cells_i.append(tpl.di[:n] + ci)
-            cells_j.append(tpl.dj[:n] + cj)
+            tpl = templates.get(angle_bin(phi), sub_i, sub_j)
+            n = bisect.bisect_right(tpl.dist_list, reach + margin)
+            cells_i.append(tpl.di[:n])
+            cells_j.append(tpl.dj[:n])
+            apex_i.append(ci)
+            apex_j.append(cj)
             counts.append(n)
             # apex, axis, echo range (inf for none), end of the free part
             per_beam.append(
                 (
                     sx,
                     sy,
-                    math.cos(phi),
-                    math.sin(phi),
+                    cos_phi,
+                    sin_phi,
                     r if echo else math.inf,
                     r - half_t if echo else clear,
                 )
             )
-        all_i = np.concatenate(cells_i)
-        all_j = np.concatenate(cells_j)
-        if all_i.size == 0:
+        if sum(counts) == 0:
             return
-        p = np.array(per_beam, dtype=np.float64).repeat(np.array(counts), axis=0)
+        repeat = np.array(counts)
+        all_i = np.concatenate(cells_i) + np.repeat(np.array(apex_i, dtype=np.int64), repeat)
+        all_j = np.concatenate(cells_j) + np.repeat(np.array(apex_j, dtype=np.int64), repeat)
+        p = np.array(per_beam, dtype=np.float64).repeat(repeat, axis=0)
         dx = (all_i + 0.5) * res - p[:, 0]
         dy = (all_j + 0.5) * res - p[:, 1]
         dist = np.sqrt(dx * dx + dy * dy)

@@ -428,6 +428,16 @@ class Planner:
         )
         return region, blocked
 
+    def standable_cells(self, grid: OccupancyGrid) -> BoolArray:
+        """Over the grid's window (``[ix, iy]``), where the robot's centre may stand with
+        the full clearance (see :meth:`standable`)."""
+        region, blocked = self._blocked_map(grid, [])
+        gi, gj = grid.origin_cell
+        nx_, ny_ = grid.shape
+        ox, oy = gi - region[0], gj - region[1]  # the region holds the whole window
+        out: BoolArray = ~blocked[ox : ox + nx_, oy : oy + ny_]
+        return out
+
     def standable(self, grid: OccupancyGrid, points: FloatArray) -> BoolArray:
         """For each row ``(x, y)`` of ``points`` (metres), whether the robot's centre may
         stand there with the full clearance (points outside the stored map count as

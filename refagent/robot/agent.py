@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from refagent.brain import OccupancyGrid, Planner
+from refagent.brain import CellState, OccupancyGrid, Planner
 from refagent.hooks import answer_hook
 from refagent.opening import OpeningPolicy
 from refagent.protocol import (
@@ -345,7 +345,7 @@ class RobotAgent:
     def _next_search_point(self, told: Point, now: float) -> Point | None:
         # the search spreads out from the told point: an indexical reference names the
         # grounding nearest the goal, which may lie some metres from it
-        points = self.coverage.unsearched_targets(self.grid)
+        points = self.coverage.unsearched_targets(self.grid, self._target_cells())
         for _, p in self._failed_targets:  # places it could not reach lately
             points = points[np.hypot(points[:, 0] - p[0], points[:, 1] - p[1]) > 0.5]
         d = np.hypot(points[:, 0] - told[0], points[:, 1] - told[1])
@@ -362,6 +362,12 @@ class RobotAgent:
                 return target
         self._search_point = None
         return None
+
+    def _target_cells(self) -> np.ndarray:
+        """The map cells a search target may be in: free, and where the robot can stand,
+        so that a plan there is often the straight line and never to a stand-in."""
+        free: np.ndarray = self.grid.states() == CellState.FREE
+        return free & self.planner.standable_cells(self.grid)
 
     def _explore(self, now: float) -> tuple[float, float] | None:
         """Search for the goal: spots not looked at yet and the map's frontier."""
@@ -397,21 +403,21 @@ class RobotAgent:
         cfg = self.config
         x, y, theta = self._pose
         self._failed_targets = [(t, p) for t, p in self._failed_targets if now - t < 30.0]
+        allowed = self._target_cells()
         points = np.concatenate(
             (
-                self.coverage.unsearched_targets(self.grid),
+                self.coverage.unsearched_targets(self.grid, allowed),
                 self.coverage.unsearched(frontier_points(self.grid)),
             )
         )
         if len(points) == 0 and self.coverage.seen:
             self.coverage.reset()
-            points = self.coverage.unsearched_targets(self.grid)
+            points = self.coverage.unsearched_targets(self.grid, allowed)
         if len(points) == 0:
             self._explore_target = None
             return
         dx, dy = points[:, 0] - x, points[:, 1] - y
         d = np.hypot(dx, dy)
-        # places the robot can stand on, so that a plan there is often the straight line
         keep = (d >= EXPLORE_MIN_DISTANCE) & self.planner.standable(self.grid, points)
         for _, p in self._failed_targets:
             keep &= np.hypot(points[:, 0] - p[0], points[:, 1] - p[1]) > 1.0

@@ -7,6 +7,7 @@ speed in m/s and turn rate in rad/s.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
@@ -65,7 +66,7 @@ def avoid(
     for a, r in zip(angles, ranges, strict=True):
         if r is None:
             continue
-        off = abs(wrap(a))
+        off = abs(a) if -math.pi < a <= math.pi else abs(wrap(a))  # mounting angles: in range
         if off <= _AHEAD:
             ahead = min(ahead, r)
         elif off <= _BOW:
@@ -199,27 +200,50 @@ class Coverage:
         out: np.ndarray = points[keep]
         return out
 
-    def unsearched_targets(self, grid: OccupancyGrid) -> np.ndarray:
-        """One free map point in each coarse cell not searched yet (metres)."""
-        ix, iy = np.nonzero(grid.states() == CellState.FREE)
-        if ix.size == 0:
+    def unsearched_targets(
+        self, grid: OccupancyGrid, allowed: np.ndarray | None = None
+    ) -> np.ndarray:
+        """One point (metres) in each coarse cell not searched yet: the centre of the cell
+        of ``allowed`` (default: the FREE cells of the grid's window, ``[ix, iy]``) nearest
+        the coarse cell's centre, ties to the lower ``ix`` then ``iy``."""
+        if allowed is None:
+            allowed = grid.states() == CellState.FREE
+        if not allowed.any():
             return np.empty((0, 2))
-        i0, j0 = grid.origin_cell
         res = grid.resolution
-        xs = (ix + i0 + 0.5) * res
-        ys = (iy + j0 + 0.5) * res
-        ci = np.floor(xs / self.cell).astype(np.int64)
-        cj = np.floor(ys / self.cell).astype(np.int64)
-        # the free point nearest each coarse cell's centre stands for the cell
-        d = np.hypot(xs - (ci + 0.5) * self.cell, ys - (cj + 0.5) * self.cell)
-        order = np.lexsort((d, cj, ci))
-        keys = ci[order] * 1_000_003 + cj[order]
-        first = np.ones(order.size, dtype=bool)
-        first[1:] = keys[1:] != keys[:-1]
-        pick = order[first]
-        unseen = np.array(
-            [(int(a), int(b)) not in self.seen for a, b in zip(ci[pick], cj[pick], strict=True)],
-            dtype=bool,
-        )
-        pick = pick[unseen]
-        return np.stack((xs[pick], ys[pick]), axis=1)
+        k = round(self.cell / res)
+        if k < 1 or abs(k * res - self.cell) > 1e-9 * self.cell:
+            raise ValueError(
+                f"the coverage cell ({self.cell} m) must be a whole number of map cells "
+                f"({res} m)"
+            )
+        i0, j0 = grid.origin_cell
+        nx_, ny_ = allowed.shape
+        # blocks of k x k map cells, aligned on the coarse cells (absolute cell coordinates)
+        a0, b0 = k * (i0 // k), k * (j0 // k)
+        bx, by = -(-(i0 + nx_ - a0) // k), -(-(j0 + ny_ - b0) // k)
+        padded = np.zeros((bx * k, by * k), dtype=bool)
+        padded[i0 - a0 : i0 - a0 + nx_, j0 - b0 : j0 - b0 + ny_] = allowed
+        blocks = padded.reshape(bx, k, by, k).transpose(0, 2, 1, 3).reshape(bx, by, k * k)
+        order = _block_order(k)
+        ranked = blocks[:, :, order]
+        has = ranked.any(axis=2)
+        qi, qj = np.nonzero(has)
+        if self.seen:
+            ci = (qi + a0 // k).tolist()
+            cj = (qj + b0 // k).tolist()
+            unseen = np.array([(a, b) not in self.seen for a, b in zip(ci, cj, strict=True)])
+            qi, qj = qi[unseen], qj[unseen]
+        offset = order[np.argmax(ranked[qi, qj], axis=1)]
+        cells_i = a0 + qi * k + offset // k
+        cells_j = b0 + qj * k + offset % k
+        return np.stack(((cells_i + 0.5) * res, (cells_j + 0.5) * res), axis=1)
+
+
+@functools.cache
+def _block_order(k: int) -> np.ndarray:
+    """The cells of a k x k block (flat index di * k + dj) from the block's centre
+    outwards, ties to the lower di then dj."""
+    di, dj = np.divmod(np.arange(k * k), k)
+    d = np.hypot(di + 0.5 - 0.5 * k, dj + 0.5 - 0.5 * k)
+    return np.lexsort((dj, di, np.round(d, 9)))
