@@ -596,6 +596,18 @@ class OccupancyGrid:
         ix, iy = self.cell_to_index(i, j)
         return float(1.0 / (1.0 + math.exp(-float(self._lo[ix, iy]))))
 
+    def occupied_near(self, x: float, y: float, cells: int = 1) -> bool:
+        """Whether any cell within ``cells`` cells (a square) of the one holding
+        ``(x, y)`` is OCCUPIED; cells outside the window are not."""
+        i, j = self.world_to_cell(x, y)
+        ix, iy = i - self._i0, j - self._j0
+        nx, ny = self._lo.shape
+        lo_x, hi_x = max(0, ix - cells), min(nx, ix + cells + 1)
+        lo_y, hi_y = max(0, iy - cells), min(ny, iy + cells + 1)
+        if lo_x >= hi_x or lo_y >= hi_y:
+            return False
+        return bool((self._lo[lo_x:hi_x, lo_y:hi_y] > self._lo_occ).any())
+
     def state_at(self, x: float, y: float) -> CellState:
         """State of the cell holding ``(x, y)``; UNKNOWN outside the window."""
         i, j = self.world_to_cell(x, y)

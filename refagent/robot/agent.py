@@ -31,6 +31,7 @@ from refagent.protocol import (
     GoalHeard,
     Grounded,
     GroundingStore,
+    IndexicalRef,
     MotionRequest,
     ProtocolCore,
     Resolved,
@@ -52,6 +53,9 @@ EXPLORE_SPREAD = 1.0
 #: in passing, and a target next to the robot would be searched, and replaced, after a
 #: few centimetres.
 EXPLORE_MIN_DISTANCE = 1.2
+#: Transducers aimed within this bearing of ahead (rad) are checked against the map
+#: (those further round play no part in avoidance).
+UNMAPPED_CHECK_BEARING = math.radians(40.0)
 
 
 class RobotAgent:
@@ -102,6 +106,8 @@ class RobotAgent:
         self.told_at: float | None = None
         self._search_until = -math.inf
         self._search_point: Point | None = None
+        self._search_radius = self.config.goal_search_radius
+        self._told_label: int | None = None
         self.follower.clear()
         self._explore_target = None
         self.coverage.reset()  # the goal is somewhere new
@@ -222,6 +228,13 @@ class RobotAgent:
             ):
                 self.told_goal = event.point
                 self.told_at = now
+                # an indexical reference names the finder's grounding nearest the goal
+                ref = event.ref
+                self._told_label = ref.label if isinstance(ref, IndexicalRef) else None
+                # a fresh hint: its search starts from the beginning
+                self._search_until = -math.inf
+                self._search_point = None
+                self._search_radius = self.config.goal_search_radius
                 self.follower.clear()
         return [m.to_json() for m in out.messages]
 
@@ -277,10 +290,29 @@ class RobotAgent:
         if now < self._escape_until:
             return (-0.1, self._escape_turn)
         if sonar is not None and command[0] > 0.0:
-            command = avoid(
-                command, sonar["angles"], sonar["ranges"], cfg.avoid_distance, cfg.max_turn
-            )
+            ranges = sonar["ranges"]
+            if request is None or request.kind == "goto":
+                # on a planned path, walls the map holds are the planner's business (its
+                # path keeps clear of them); reacting to them as well would make the robot
+                # turn away from a doorway its path goes through, and back, for ever
+                ranges = self._unmapped_echoes(sonar)
+            command = avoid(command, sonar["angles"], ranges, cfg.avoid_distance, cfg.max_turn)
         return command
+
+    def _unmapped_echoes(self, sonar: Mapping[str, Any]) -> list[float | None]:
+        """The sonar ranges with every echo from an occupied cell of the map (or next to
+        one) left out: what remains is what the map does not show, other robots above all."""
+        x, y, theta = self._pose
+        offset = float(sonar.get("offset", 0.0))
+        out: list[float | None] = []
+        for a, r in zip(sonar["angles"], sonar["ranges"], strict=True):
+            if r is not None and abs(a) <= UNMAPPED_CHECK_BEARING:
+                reach = offset + r
+                ex, ey = x + reach * math.cos(theta + a), y + reach * math.sin(theta + a)
+                if self.grid.occupied_near(ex, ey):
+                    r = None
+            out.append(r)
+        return out
 
     def _protocol_command(self, request: MotionRequest, now: float) -> tuple[float, float] | None:
         cfg = self.config
@@ -343,18 +375,30 @@ class RobotAgent:
         return self.follower.command(self.grid, self._pose, now, cfg.max_speed, cfg.max_turn)
 
     def _next_search_point(self, told: Point, now: float) -> Point | None:
-        # the search spreads out from the told point: an indexical reference names the
-        # grounding nearest the goal, which may lie some metres from it
+        """The next spot of the search around a told goal: first the told point itself,
+        then the nearest unsearched spot to the robot within a radius of the told point
+        that starts at goal_search_radius and grows by a metre whenever nothing within it
+        is left. An indexical reference names the grounding nearest the goal, which may
+        lie some metres from it; sweeping outwards ring by ring covers the likely places
+        first without crossing back and forth over the told point."""
         points = self.coverage.unsearched_targets(self.grid, self._target_cells())
         for _, p in self._failed_targets:  # places it could not reach lately
             points = points[np.hypot(points[:, 0] - p[0], points[:, 1] - p[1]) > 0.5]
-        d = np.hypot(points[:, 0] - told[0], points[:, 1] - told[1])
         gave_up_on_told = any(math.dist(told, p) <= 0.5 for _, p in self._failed_targets)
         if self._search_until == -math.inf and not gave_up_on_told:
             candidates = [told]  # on the way: head for the told point itself
         else:
+            points = self._likely_first(points, told)
+            d_told = np.hypot(points[:, 0] - told[0], points[:, 1] - told[1])
+            if len(points) and not (d_told <= self._search_radius).any():
+                # the ring is searched: widen it to the nearest spot left, by whole metres
+                self._search_radius += math.ceil(float(d_told.min()) - self._search_radius)
+            near = np.flatnonzero(d_told <= self._search_radius)
+            x, y = self._pose[0], self._pose[1]
+            d_robot = np.hypot(points[near, 0] - x, points[near, 1] - y)
             candidates = [
-                (float(points[i, 0]), float(points[i, 1])) for i in np.argsort(d, kind="stable")[:3]
+                (float(points[i, 0]), float(points[i, 1]))
+                for i in near[np.argsort(d_robot, kind="stable")[:3]]
             ]
         for target in candidates:
             if self.follower.set_goal(self.grid, self._pose[:2], target, now):
@@ -362,6 +406,22 @@ class RobotAgent:
                 return target
         self._search_point = None
         return None
+
+    def _likely_first(self, points: np.ndarray, told: Point) -> np.ndarray:
+        """The spots where an indexical hint puts the goal, if any is left unsearched:
+        those nearer the named grounding than any other this robot holds. The finder named
+        the grounding nearest the goal among its own, and groundings are shared, so the
+        goal most likely lies in the named grounding's cell of that partition."""
+        if self._told_label is None or len(points) == 0:
+            return points
+        others = [(g.x, g.y) for g in self.store if g.label != self._told_label]
+        if not others:
+            return points
+        o = np.asarray(others)
+        d_told = np.hypot(points[:, 0] - told[0], points[:, 1] - told[1])
+        d_other = np.hypot(points[:, None, 0] - o[None, :, 0], points[:, None, 1] - o[None, :, 1])
+        inside = d_told <= d_other.min(axis=1)
+        return points[inside] if inside.any() else points
 
     def _target_cells(self) -> np.ndarray:
         """The map cells a search target may be in: free, and where the robot can stand,

@@ -286,15 +286,16 @@ def claims(data: Analysis) -> list[Claim]:
     def fmt(v: float) -> str:
         return "n/a" if not math.isfinite(v) else f"{v:.1f}"
 
-    # 0. the premise: grounded communication beats the control arm
-    if ind:
-        iv = data.group("improvement", ind)
-        ok = math.isfinite(iv.low) and iv.low > 0 if iv.n > 1 else iv.mean > 0
-        out.append(("grounded goal communication improves on the control arm (indexical)",
-                    verdict(ok), f"improvement {_iv(iv, '%')} over {iv.n} seed(s)"))  # fmt: skip
-    else:
-        out.append(("grounded goal communication improves on the control arm (indexical)",
-                    "not tested", "no indexical treatment cells"))  # fmt: skip
+    # 0. the premise: grounded communication beats the control arm, by either reference
+    for reference in ("indexical", "symbolic"):
+        arm = [c for c in cells if c.reference == reference]
+        claim = f"grounded goal communication improves on the control arm ({reference})"
+        if arm:
+            iv = data.group("improvement", arm)
+            ok = math.isfinite(iv.low) and iv.low > 0 if iv.n > 1 else iv.mean > 0
+            out.append((claim, verdict(ok), f"improvement {_iv(iv, '%')} over {iv.n} seed(s)"))
+        else:
+            out.append((claim, "not tested", f"no {reference} treatment cells"))
     teams = sorted({c.team_size for c in ind})
     upto8 = [t for t in teams if t <= 8]
     by_team = {t: _arm_mean(data, "improvement", ind, t) for t in teams}
