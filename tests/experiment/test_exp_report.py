@@ -36,10 +36,11 @@ def test_report_writes_figures_and_page(finished_run: Path, tmp_path: Path) -> N
 def test_claims_cover_the_result_shape(finished_run: Path) -> None:
     with ResultStore(finished_run / "results.sqlite") as store:
         table = claims(analyse(store))
-    assert len(table) == 9
+    assert len(table) == 10
     assert all(verdict in ("held", "not held", "not tested") for _, verdict, _ in table)
-    first = table[0]
+    first, second = table[0], table[1]
     assert first[0].startswith("grounded goal communication") and first[1] != "not tested"
+    assert second[0].endswith("(symbolic)")
 
 
 def test_command_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
