@@ -8,9 +8,12 @@ and arbitrates its behaviours into one wheel command (`drive`), in this priority
 2. a conversation holds the robot's motion (AG-11): stop, go to the demonstrated
    grounding, follow the demonstrator, or face it;
 3. a goal told by a peer and understood (GR-5): drive there, then search around it;
-4. search: the nearest spots it has not yet looked at closely enough to see the goal,
-   and the frontier of its map;
-with reactive obstacle avoidance over every moving command. The robot gives up the
+4. search: spots it has not yet looked at closely enough to see the goal, and the
+   frontier of its map, ranked by distance and the turn to face them;
+with reactive obstacle avoidance over every moving command (on a planned path it reacts
+only to echoes the map does not explain, since the plan keeps clear of mapped walls).
+Plans go to spots the robot can stand on; standing still, it skips the map update. The
+robot gives up the
 search `give_up_time` seconds into an iteration. It never imports the simulator: the
 same agent can drive a real robot through the port.
 """
@@ -350,9 +353,9 @@ class RobotAgent:
 
     def _seek_told_goal(self, now: float) -> tuple[float, float] | None:
         """Search where a peer said the goal is (GR-5): drive to the told point, then
-        search the spots not looked at yet, the nearest to the told point first; when
-        none is left, or goal_search_time has passed since arriving within
-        goal_search_radius of it, the hint is spent and the robot explores again."""
+        search the spots not looked at yet round it (`_next_search_point`); when none is
+        left, or goal_search_time has passed since arriving within goal_search_radius of
+        it, the hint is spent and the robot explores again."""
         cfg = self.config
         told = self.told_goal
         assert told is not None
@@ -376,11 +379,12 @@ class RobotAgent:
 
     def _next_search_point(self, told: Point, now: float) -> Point | None:
         """The next spot of the search around a told goal: first the told point itself,
-        then the nearest unsearched spot to the robot within a radius of the told point
-        that starts at goal_search_radius and grows by a metre whenever nothing within it
-        is left. An indexical reference names the grounding nearest the goal, which may
-        lie some metres from it; sweeping outwards ring by ring covers the likely places
-        first without crossing back and forth over the told point."""
+        then the unsearched spot nearest the robot within a radius of the told point that
+        starts at goal_search_radius and grows by a metre whenever nothing within it is
+        left; for an indexical hint, spots in the named grounding's cell first
+        (`_likely_first`). An indexical reference names the grounding nearest the goal,
+        which may lie some metres from it; sweeping outwards ring by ring covers the
+        likely places first without crossing back and forth over the told point."""
         points = self.coverage.unsearched_targets(self.grid, self._target_cells())
         for _, p in self._failed_targets:  # places it could not reach lately
             points = points[np.hypot(points[:, 0] - p[0], points[:, 1] - p[1]) > 0.5]
