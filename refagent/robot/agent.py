@@ -196,8 +196,19 @@ class RobotAgent:
         for marker in seen:
             if marker.kind == "goal" and not self.found_goal:
                 self.found_goal = True
-                if self.config.makes_groundings:  # the control group sends no goal messages
+                if self.config.makes_groundings and self._worth_telling(marker.x, marker.y):
                     self.core.broadcast_goal((marker.x, marker.y), self.config.reference, now)
+
+    def _worth_telling(self, x: float, y: float) -> bool:
+        """Whether to announce the goal (GR-1 is a SHOULD): an indexical reference is sent
+        only when a grounding lies within tell_radius of the goal. It names that
+        grounding's place, and a hint that points metres from the goal costs the robots
+        it draws there more than their own search would (measured: told robots took
+        longer than the same robots untold when every hint was sent)."""
+        if self.config.reference != "indexical":
+            return True
+        radius = self.config.tell_radius
+        return any(math.hypot(g.x - x, g.y - y) <= radius for g in self.store)
 
     def _make_grounding(self, x: float, y: float, how: str) -> None:
         # places_to_ground gives places only with no conversation held, so no label is

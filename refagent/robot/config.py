@@ -56,6 +56,9 @@ class RobotConfig:
         goal_search_radius: within this distance of a told goal the robot has arrived
             and starts searching around it, m.
         goal_search_time: seconds the search around a told goal may last.
+        tell_radius: a finder sends an indexical reference only when it holds a
+            grounding within this distance of the goal, m (GR-1; a symbolic reference,
+            which locates the goal itself, is always sent).
         stuck_time: a robot that has not moved 0.2 m in this many seconds while heading
             somewhere gives that place up, s.
         replan_period: seconds between checks of the current path and exploration target.
@@ -85,6 +88,7 @@ class RobotConfig:
     goal_sight: float = 1.0
     goal_search_radius: float = 2.0
     goal_search_time: float = 300.0
+    tell_radius: float = 1.5
     stuck_time: float = 8.0
     replan_period: float = 3.0
     map_period: float = 0.5

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from refagent.brain import CellState, OccupancyGrid, Planner
-from refagent.robot import RobotAgent
+from refagent.robot import RobotAgent, RobotConfig
 from refagent.robot.navigation import Coverage, avoid
 
 RING = [math.radians(a) for a in (90, 50, 30, 10, -10, -30, -50, -90)]
@@ -104,3 +104,24 @@ def test_echoes_of_mapped_walls_are_left_to_the_planner() -> None:
     # an echo from free space (another robot, say) is kept for avoidance
     robot._pose = (0.0, 0.0, 0.0)
     assert robot._unmapped_echoes(sonar)[3] == 0.2
+
+
+def test_an_indexical_reference_is_sent_only_when_it_names_a_place_near_the_goal() -> None:
+    def finder(reference: str, grounding_at: tuple[float, float]) -> list[str]:
+        robot = RobotAgent(1, np.random.default_rng(0), RobotConfig(reference=reference))
+        robot.hook({"hook": "create_grounding", "x": grounding_at[0], "y": grounding_at[1]})
+        robot.hook({"hook": "create_grounding", "x": -3.0, "y": 3.0})
+        obs = {
+            "t": 0.0,
+            "pose": {"x": 0.0, "y": 0.0, "theta": 0.0},
+            "peers": [],
+            "markers": [{"id": 0, "kind": "goal", "x": 0.8, "y": 0.0}],
+            "sonar": None,
+            "messages": [],
+            "motion": {"status": "idle"},
+        }
+        return [m["type"] for m in robot.step(obs)["messages"]]
+
+    assert finder("indexical", (1.5, 0.5)) == ["GOAL"]  # 0.86 m from the goal
+    assert finder("indexical", (3.0, 1.0)) == []  # 2.4 m: the hint would mislead
+    assert finder("symbolic", (3.0, 1.0)) == ["GOAL"]  # symbolic locates the goal itself

@@ -12,12 +12,10 @@ at a time, and every test reads them:
 3. every message sent is valid: the radio rejected none, and each one, kept by the
    watch, validates against ``groundspec.message_schema()`` here too;
 4. robots told the goal reach it sooner than the same robots, in the same iteration,
-   in the control arm, with symbolic references (label-at-meeting, pooled over both
-   seeds). With indexical references this does not hold for the reference robot in
-   this office: the named grounding lies two metres or more from the goal about half
-   the time, and a robot drawn to search there does no better than its own coverage
-   search (the figures are in the closing notes of issue 4); the paired improvement
-   of the whole team is measured by the experiment runner instead.
+   in the control arm: with indexical references pooled over both seeds and the three
+   grounding arms, and with symbolic references in the label-at-meeting arm over both
+   seeds (finders send an indexical reference only when the grounding it names lies
+   within `tell_radius` of the goal: sending every one, the told robots were slower).
 """
 
 from __future__ import annotations
@@ -137,19 +135,22 @@ def test_every_message_sent_is_valid(arms: Arms, seed: int, strategy: str) -> No
         assert "THIS_IS_LOC" in kinds, f"{strategy}: no demonstration in {sorted(kinds)}"
 
 
-def test_told_robots_reach_the_goal_sooner(arms: Arms) -> None:
-    """Over both seeds, with symbolic references: the robot-iterations told the goal
-    took less time on average than the same robot-iterations of their seed's control
-    arm (a robot that gave up counts the give-up time)."""
+@pytest.mark.parametrize("reference", ["indexical", "symbolic"])
+def test_told_robots_reach_the_goal_sooner(arms: Arms, reference: str) -> None:
+    """Over both seeds: the robot-iterations told the goal took less time on average
+    than the same robot-iterations of their seed's control arm (a robot that gave up
+    counts the give-up time)."""
+    treated_arms = GROUNDING if reference == "indexical" else (SYMBOLIC,)
     pairs: list[tuple[float, float]] = []
     detail = []
     for seed in SEEDS:
-        mine = told_pairs(arms[seed, SYMBOLIC], arms[seed, CONTROL])
-        pairs += mine
-        detail.append(
-            f"seed {seed}: n={len(mine)} told {mean([t for t, _ in mine]):.1f} s"
-            f" vs control {mean([c for _, c in mine]):.1f} s"
-        )
+        for arm in treated_arms:
+            mine = told_pairs(arms[seed, arm], arms[seed, CONTROL])
+            pairs += mine
+            detail.append(
+                f"seed {seed} {arm}: n={len(mine)} told {mean([t for t, _ in mine]):.1f} s"
+                f" vs control {mean([c for _, c in mine]):.1f} s"
+            )
     assert len(pairs) >= MIN_TOLD, f"only {len(pairs)} robot-iterations were told the goal"
     treated = mean([t for t, _ in pairs])
     control = mean([c for _, c in pairs])
