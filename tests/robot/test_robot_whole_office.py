@@ -3,8 +3,8 @@ robot"): real trials of the experiment runner, one per strategy and seed, so on 
 seed the "none" arm is the paired control of the three grounding strategies (same
 start poses and goals, iteration by iteration).
 
-One module-scoped fixture runs the eight trials (four strategies, two seeds) once, two
-at a time, and every test reads them:
+One module-scoped fixture runs the ten trials (four strategies, and label-at-meeting
+with symbolic references, on two seeds) once, two at a time, and every test reads them:
 
 1. every strategy runs its iterations with no exception and no rejected action;
 2. groundings become shared: the paper's global consistency is above zero after the
