@@ -127,6 +127,16 @@ def _suite_kwargs(args: argparse.Namespace) -> dict[str, object]:
     }
 
 
+def _in_process(spec: str) -> HandleFactory | None:
+    """The in-process factory named ``module:function``, or None (reported) when it
+    cannot be loaded."""
+    try:
+        return in_process(load_factory(spec), name=spec)
+    except (ImportError, ValueError) as exc:
+        print(f"cannot load the factory: {exc}", file=sys.stderr)
+        return None
+
+
 def _run(args: argparse.Namespace) -> int:
     from conformance.report import write_reports
 
@@ -141,12 +151,10 @@ def _run(args: argparse.Namespace) -> int:
     pooled: PooledSubprocessFactory | None = None
     factory: HandleFactory
     if args.factory:
-        try:
-            factory = in_process(load_factory(args.factory), name=args.factory)
-        except (ImportError, ValueError) as exc:
-            print(f"cannot load the factory: {exc}", file=sys.stderr)
+        loaded = _in_process(args.factory)
+        if loaded is None:
             return EXIT_USAGE
-        who = args.factory
+        factory, who = loaded, args.factory
     else:
         try:
             pooled = PooledSubprocessFactory(args.agent, args.pool, timeout=args.timeout)
@@ -242,12 +250,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _quality(args)
     factory: HandleFactory
     if args.factory:
-        try:
-            factory = in_process(load_factory(args.factory), name=args.factory)
-        except (ImportError, ValueError) as exc:
-            print(f"cannot load the factory: {exc}", file=sys.stderr)
+        loaded = _in_process(args.factory)
+        if loaded is None:
             return EXIT_USAGE
-        who = args.factory
+        factory, who = loaded, args.factory
     else:
         factory = subprocess_factory(
             args.agent,

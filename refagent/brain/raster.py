@@ -66,6 +66,12 @@ def inflate(occupied: BoolArray, radius_cells: float) -> BoolArray:
     return out
 
 
+def _check_finite(x0: float, y0: float, x1: float, y1: float) -> None:
+    for value in (x0, y0, x1, y1):
+        if not math.isfinite(value):
+            raise ValueError(f"segment end points must be finite, got {(x0, y0, x1, y1)!r}")
+
+
 def segment_cells(x0: float, y0: float, x1: float, y1: float) -> tuple[IntArray, IntArray]:
     """Every cell whose interior the segment ``(x0, y0) -> (x1, y1)`` (cell units) crosses,
     in order from the first point, and the cells holding the two end points.
@@ -74,9 +80,7 @@ def segment_cells(x0: float, y0: float, x1: float, y1: float) -> tuple[IntArray,
     assigned to the cell holding its midpoint. A segment through a cell corner does not
     count the two diagonal cells it only touches in that corner point.
     """
-    for value in (x0, y0, x1, y1):
-        if not math.isfinite(value):
-            raise ValueError(f"segment end points must be finite, got {(x0, y0, x1, y1)!r}")
+    _check_finite(x0, y0, x1, y1)
     dx = x1 - x0
     dy = y1 - y0
     parts: list[FloatArray] = [np.array([0.0, 1.0])]
@@ -110,9 +114,7 @@ def segment_cells(x0: float, y0: float, x1: float, y1: float) -> tuple[IntArray,
 def segment_is_free(blocked: BoolArray, x0: float, y0: float, x1: float, y1: float) -> bool:
     """True when no cell the segment crosses (see :func:`segment_cells`) is blocked and the
     whole segment lies inside the array (cells outside count as blocked)."""
-    for value in (x0, y0, x1, y1):
-        if not math.isfinite(value):
-            raise ValueError(f"segment end points must be finite, got {(x0, y0, x1, y1)!r}")
+    _check_finite(x0, y0, x1, y1)
     crossings = abs(math.floor(x1) - math.floor(x0)) + abs(math.floor(y1) - math.floor(y0))
     nx, ny = blocked.shape
     if crossings <= _SHORT_SEGMENT:

@@ -107,10 +107,8 @@ class RobotAgent:
         self.found_goal = False
         self.told_goal: Point | None = None  # where a peer's reference put the goal
         self.told_at: float | None = None
-        self._search_until = -math.inf
-        self._search_point: Point | None = None
-        self._search_radius = self.config.goal_search_radius
-        self._told_label: int | None = None
+        self._told_label: int | None = None  # the label an indexical hint named
+        self._restart_told_search()
         self.follower.clear()
         self._explore_target = None
         self.coverage.reset()  # the goal is somewhere new
@@ -245,12 +243,15 @@ class RobotAgent:
                 # an indexical reference names the finder's grounding nearest the goal
                 ref = event.ref
                 self._told_label = ref.label if isinstance(ref, IndexicalRef) else None
-                # a fresh hint: its search starts from the beginning
-                self._search_until = -math.inf
-                self._search_point = None
-                self._search_radius = self.config.goal_search_radius
+                self._restart_told_search()  # a fresh hint: its search starts anew
                 self.follower.clear()
         return [m.to_json() for m in out.messages]
+
+    def _restart_told_search(self) -> None:
+        """Forget the progress of a search round a told goal (`_seek_told_goal`)."""
+        self._search_until = -math.inf
+        self._search_point: Point | None = None
+        self._search_radius = self.config.goal_search_radius
 
     def _report_arrival(self, now: float) -> None:
         """Tell the core the demonstrated grounding is reached, once the follower has

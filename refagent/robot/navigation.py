@@ -194,11 +194,15 @@ class Coverage:
         """The points (rows of metres) that lie in coarse cells not searched yet."""
         if len(points) == 0 or not self.seen:
             return points
-        ci = np.floor(points[:, 0] / self.cell).astype(np.int64).tolist()
-        cj = np.floor(points[:, 1] / self.cell).astype(np.int64).tolist()
-        keep = np.array([(a, b) not in self.seen for a, b in zip(ci, cj, strict=True)])
-        out: np.ndarray = points[keep]
+        ci = np.floor(points[:, 0] / self.cell).astype(np.int64)
+        cj = np.floor(points[:, 1] / self.cell).astype(np.int64)
+        out: np.ndarray = points[self._unseen(ci, cj)]
         return out
+
+    def _unseen(self, ci: np.ndarray, cj: np.ndarray) -> np.ndarray:
+        """For each coarse cell (ci[k], cj[k]), whether it is not searched yet."""
+        pairs = zip(ci.tolist(), cj.tolist(), strict=True)
+        return np.array([pair not in self.seen for pair in pairs], dtype=bool)
 
     def unsearched_targets(
         self, grid: OccupancyGrid, allowed: np.ndarray | None = None
@@ -230,9 +234,7 @@ class Coverage:
         has = ranked.any(axis=2)
         qi, qj = np.nonzero(has)
         if self.seen:
-            ci = (qi + a0 // k).tolist()
-            cj = (qj + b0 // k).tolist()
-            unseen = np.array([(a, b) not in self.seen for a, b in zip(ci, cj, strict=True)])
+            unseen = self._unseen(qi + a0 // k, qj + b0 // k)
             qi, qj = qi[unseen], qj[unseen]
         offset = order[np.argmax(ranked[qi, qj], axis=1)]
         cells_i = a0 + qi * k + offset // k
