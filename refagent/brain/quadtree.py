@@ -3,10 +3,10 @@
 Theory of operation
 -------------------
 The blocked map (True = the robot's centre may not be there) is padded with blocked cells
-to a power-of-two square and cut top-down into square leaves: a square whose cells are
-all free or all blocked is a leaf; any other square is split in four. A square still mixed
-at the minimum leaf size is a blocked leaf, so a path through free leaves never touches a
-blocked cell. Whether a square is uniform is an O(1) look-up in a summed-area table, and
+to whole top-level squares (a power of two, or the leaf size cap) and cut top-down into
+square leaves: a square whose cells are all free or all blocked is a leaf; any other
+square is split in four. A square still mixed at the minimum leaf size is a blocked leaf,
+so a path through free leaves never touches a blocked cell. Whether a square is uniform is an O(1) look-up in a summed-area table, and
 each level of the tree is processed as one set of numpy arrays, so the build loops over
 the (about log2 of the map size) levels only.
 
@@ -45,7 +45,8 @@ class QuadTree:
         shape: shape ``(nx, ny)`` of the blocked map decomposed.
         x0, y0, size: lower corner and side of each free leaf, in cells; leaf ``k`` covers
             cells ``x0[k] .. x0[k] + size[k] - 1`` (and likewise in y).
-        blocked_leaves: how many blocked leaves the tree has (padding included).
+        blocked_leaves: how many blocked leaves the tree has (those of the padding
+            included, which is cut to whole top-level squares).
         label: free-leaf id of every cell of the map (``[ix, iy]``), -1 where blocked.
         component: connected-component id of each free leaf.
         graph: networkx graph on the free-leaf ids; edge data ``weight`` and ``portal``.
@@ -208,16 +209,21 @@ def decompose(blocked: BoolArray, *, min_leaf: int = 1, max_leaf: int | None = N
         raise ValueError(f"max_leaf must be a power of two >= min_leaf, got {max_leaf!r}")
     nx_, ny_ = grid.shape
     n = 1 << max(0, (max(nx_, ny_) - 1).bit_length())
-    padded = np.ones((n, n), dtype=np.bool_)
-    padded[:nx_, :ny_] = grid
-    sat = np.zeros((n + 1, n + 1), dtype=np.int64)
-    sat[1:, 1:] = padded.cumsum(axis=0).cumsum(axis=1)
-
     side = n if max_leaf is None else min(n, _pow2_floor(max_leaf))
     side = max(side, min_leaf)
-    starts = np.arange(0, n, side, dtype=np.int64)
-    xs = np.repeat(starts, starts.size)
-    ys = np.tile(starts, starts.size)
+    # Padded with blocked cells to whole top-level squares only: squares wholly outside
+    # the map would all be blocked leaves, so the free leaves (and their order) are the
+    # same as on a power-of-two square, at a fraction of the cells for a capped leaf size.
+    px, py = -(-nx_ // side) * side, -(-ny_ // side) * side
+    padded = np.ones((px, py), dtype=np.bool_)
+    padded[:nx_, :ny_] = grid
+    sat = np.zeros((px + 1, py + 1), dtype=np.int64)
+    sat[1:, 1:] = padded.cumsum(axis=0).cumsum(axis=1)
+
+    starts_x = np.arange(0, px, side, dtype=np.int64)
+    starts_y = np.arange(0, py, side, dtype=np.int64)
+    xs = np.repeat(starts_x, starts_y.size)
+    ys = np.tile(starts_y, starts_x.size)
     leaf_x: list[IntArray] = []
     leaf_y: list[IntArray] = []
     leaf_s: list[IntArray] = []
@@ -242,7 +248,7 @@ def decompose(blocked: BoolArray, *, min_leaf: int = 1, max_leaf: int | None = N
     x0 = np.concatenate(leaf_x) if leaf_x else np.zeros(0, dtype=np.int64)
     y0 = np.concatenate(leaf_y) if leaf_y else np.zeros(0, dtype=np.int64)
     size = np.concatenate(leaf_s) if leaf_s else np.zeros(0, dtype=np.int64)
-    label = _label_cells(n, x0, y0, size)
+    label = _label_cells((px, py), x0, y0, size)
     graph, component = _leaf_graph(label, x0, y0, size)
     return QuadTree(
         shape=(int(nx_), int(ny_)),
@@ -256,10 +262,12 @@ def decompose(blocked: BoolArray, *, min_leaf: int = 1, max_leaf: int | None = N
     )
 
 
-def _label_cells(n: int, x0: IntArray, y0: IntArray, size: IntArray) -> IntArray:
-    """Leaf id of every cell of the padded square (-1 outside free leaves), filled one leaf
+def _label_cells(
+    shape: tuple[int, int], x0: IntArray, y0: IntArray, size: IntArray
+) -> IntArray:
+    """Leaf id of every cell of the padded map (-1 outside free leaves), filled one leaf
     size at a time with broadcast index arrays."""
-    label = np.full((n, n), -1, dtype=np.int64)
+    label = np.full(shape, -1, dtype=np.int64)
     ids = np.arange(size.size, dtype=np.int64)
     for side in np.unique(size).tolist():
         sel = size == side
