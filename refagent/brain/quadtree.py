@@ -6,9 +6,9 @@ The blocked map (True = the robot's centre may not be there) is padded with bloc
 to whole top-level squares (a power of two, or the leaf size cap) and cut top-down into
 square leaves: a square whose cells are all free or all blocked is a leaf; any other
 square is split in four. A square still mixed at the minimum leaf size is a blocked leaf,
-so a path through free leaves never touches a blocked cell. Whether a square is uniform is an O(1) look-up in a summed-area table, and
-each level of the tree is processed as one set of numpy arrays, so the build loops over
-the (about log2 of the map size) levels only.
+so a path through free leaves never touches a blocked cell. Whether a square is uniform is
+an O(1) look-up in a summed-area table, and each level of the tree is processed as one set
+of numpy arrays, so the build loops over the (about log2 of the map size) levels only.
 
 Two free leaves are joined in the graph when they share a stretch of edge (4-adjacency by
 boundary overlap; touching in a corner is not enough). An edge's *portal* is the midpoint
