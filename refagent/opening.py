@@ -72,12 +72,20 @@ class OpeningPolicy:
             return None
         x, y = core.position()
         by_distance = sorted((math.hypot(px - x, py - y), pid) for pid, (px, py) in peers.items())
-        shown = choose_demonstrated(core)
-        if shown is not None and core.may_initiate("location_exchanger"):
-            for distance, pid in by_distance:  # AG-14: nearest first, then the smaller id
-                if distance <= core.params.demo_range and (pid, shown.label) not in self.shared:
-                    core.offer(pid, now)  # LX-1
-                    return "location_exchanger"
+        demo_range = core.params.demo_range
+        # the grounding to show is looked for only with a peer in range: most steps have
+        # none, and the search runs over the whole store
+        if (
+            by_distance
+            and by_distance[0][0] <= demo_range
+            and core.may_initiate("location_exchanger")
+        ):
+            shown = choose_demonstrated(core)
+            if shown is not None:
+                for distance, pid in by_distance:  # AG-14: nearest first, then smaller id
+                    if distance <= demo_range and (pid, shown.label) not in self.shared:
+                        core.offer(pid, now)  # LX-1
+                        return "location_exchanger"
         if self.meetings and core.may_initiate("label_at_meeting"):
             for distance, pid in by_distance:
                 if distance > core.params.meeting_range:

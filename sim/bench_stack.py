@@ -20,6 +20,7 @@ import numpy as np
 
 from refagent.robot import STRATEGIES, make_robot_agent
 
+from .collector import quiet_collector
 from .world import World
 
 __all__ = ["main", "run_stack_bench"]
@@ -61,7 +62,8 @@ def run_stack_bench(
 
     world.add_agents(factory, list(range(1, robots + 1)), {"strategy": strategy})
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    world.run(seconds)
+    with quiet_collector():  # as the experiment runner does (sim.experiment.trial)
+        world.run(seconds)
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     return {
         "robots": robots,

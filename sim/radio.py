@@ -20,103 +20,14 @@ import math
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from functools import cache
 from typing import Any
 
-import groundspec
 import numpy as np
-from jsonschema import Draft202012Validator
+from groundspec.validation import check_message, message_validator, typed_validators
 
 __all__ = ["Radio", "RadioConfig", "RadioStats", "message_validator", "typed_validators"]
 
-
-@cache
-def message_validator() -> Draft202012Validator:
-    """The validator of protocol messages, built once per process."""
-    schema = groundspec.message_schema()
-    Draft202012Validator.check_schema(schema)
-    return Draft202012Validator(schema)
-
-
-@cache
-def typed_validators() -> dict[str, Draft202012Validator]:
-    """One validator per message type, equivalent to ``message_validator`` for it.
-
-    The message schema selects each body schema with ``allOf`` items of the form
-    ``if {type: T} then ... else ...``. For a message whose ``type`` is T, every such
-    ``if`` is decided by T alone, so the schema with each item replaced by the branch
-    it selects (and its local references resolved in place) accepts exactly the same
-    messages of type T, and is about four times quicker to check. When an ``if`` looks
-    at anything but ``type``, or a reference cannot be resolved in place, this returns
-    {} and only the full validator is used.
-    """
-    schema = groundspec.message_schema()
-    clauses = schema.get("allOf", [])
-    types = schema.get("properties", {}).get("type", {}).get("enum", [])
-    out: dict[str, Draft202012Validator] = {}
-    for name in types:
-        branches = []
-        for clause in clauses:
-            condition = clause.get("if")
-            if condition is None or not _decided_by_type(condition):
-                return {}
-            holds = Draft202012Validator(condition).is_valid({"type": name})
-            branch = clause.get("then" if holds else "else")
-            if branch is not None:
-                branches.append(branch)
-        special = {key: value for key, value in schema.items() if key not in ("allOf", "$id")}
-        special["allOf"] = branches
-        special["properties"] = {**schema["properties"], "type": {"const": name}}
-        try:
-            flat = _inline_refs(special, schema, depth=0)
-        except _CannotInline:
-            return {}
-        flat.pop("$defs", None)
-        out[name] = Draft202012Validator(flat)
-    return out
-
-
-class _CannotInline(Exception):
-    pass
-
-
-def _inline_refs(node: Any, root: dict[str, Any], depth: int) -> Any:
-    """``node`` with every local ``$ref`` replaced by what it points to.
-
-    Reference lookups are the dearest part of a jsonschema check; the message schema
-    has no recursive references, so they can be resolved once, here. A ``$ref`` beside
-    other keywords becomes ``allOf`` of both when they share a keyword.
-    """
-    if depth > 32:
-        raise _CannotInline("reference chain too deep (recursive schema?)")
-    if isinstance(node, list):
-        return [_inline_refs(item, root, depth) for item in node]
-    if not isinstance(node, dict):
-        return node
-    rest = {key: _inline_refs(value, root, depth) for key, value in node.items() if key != "$ref"}
-    if "$ref" not in node:
-        return rest
-    pointer = node["$ref"]
-    if not isinstance(pointer, str) or not pointer.startswith("#/"):
-        raise _CannotInline(f"non-local reference {pointer!r}")
-    target: Any = root
-    for part in pointer[2:].split("/"):
-        target = target[part.replace("~1", "/").replace("~0", "~")]
-    resolved = _inline_refs(target, root, depth + 1)
-    if not rest:
-        return resolved
-    if isinstance(resolved, dict) and not set(resolved) & set(rest):
-        return {**resolved, **rest}
-    return {"allOf": [resolved, rest]}
-
-
-def _decided_by_type(condition: dict[str, Any]) -> bool:
-    keys = set(condition)
-    return (
-        keys <= {"properties", "required"}
-        and set(condition.get("properties", {})) <= {"type"}
-        and set(condition.get("required", [])) <= {"type"}
-    )
+# the validators live with the schema; re-exported here, where hosts have found them
 
 
 @dataclass(frozen=True)
@@ -160,8 +71,6 @@ class Radio:
         self.config = config
         self.rng = rng
         self.stats = RadioStats()
-        self._validator = message_validator()
-        self._typed = typed_validators()
         self._queue: list[tuple[int, int, int, str]] = []  # (due step, seq, receiver, text)
         self._seq = 0
 
@@ -209,14 +118,11 @@ class Radio:
 
     def _check(self, sender: int, message: Any) -> str | None:
         """Why ``message`` must be dropped, or None when it is a valid message of sender."""
-        kind = message.get("type") if isinstance(message, dict) else None
-        fast = self._typed.get(kind) if isinstance(kind, str) else None
         try:
-            if fast is None or not fast.is_valid(message):
-                error = next(iter(self._validator.iter_errors(message)), None)
-                if error is not None:
-                    where = "/".join(str(p) for p in error.absolute_path) or "(top level)"
-                    return f"schema: {where}: {error.message}"
+            error = check_message(message)
+            if error is not None:
+                where = "/".join(str(p) for p in error.absolute_path) or "(top level)"
+                return f"schema: {where}: {error.message}"
         except Exception as exc:  # a value the validator cannot even inspect
             return f"cannot be validated: {exc!r}"
         if message["sender"] != sender:

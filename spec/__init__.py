@@ -3,8 +3,9 @@
 The files beside this module are the single source of truth for the protocols: the
 message and agent-port schemas, the state machines, the conflict-resolution decision
 table, the protocol parameters and the normative prose. This module only locates and
-loads them; it holds no protocol logic, so that the reference agent and the
-conformance suite, which both read it, share data and nothing else.
+loads them, and `groundspec.validation` builds message validators from the schema; they
+hold no protocol logic, so that the reference agent, the conformance suite and the
+simulator, which all read them, share data and nothing else.
 """
 
 from __future__ import annotations

@@ -107,8 +107,12 @@ class QuadTree:
         if leaves is None:
             return None
         points: list[Point] = [start]
+        # Through the adjacency, not `graph.edges`: the edge view networkx caches on
+        # the graph refers back to it, and that cycle would leave every planned-on graph
+        # (thousands of dicts) to the cyclic garbage collector instead of freeing it.
+        adjacency = self.graph.adj
         for k, (a, b) in enumerate(itertools.pairwise(leaves)):
-            points.append(cast(Point, self.graph.edges[a, b]["portal"]))
+            points.append(cast(Point, adjacency[a][b]["portal"]))
             if k < len(leaves) - 2:
                 points.append(self.centre(b))
         points.append(goal)

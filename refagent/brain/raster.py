@@ -8,6 +8,7 @@ calling these functions, so the geometry is written once.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 
@@ -46,24 +47,46 @@ def inflate(occupied: BoolArray, radius_cells: float) -> BoolArray:
     """Dilate ``occupied`` by a disk: a cell becomes blocked when a disk of ``radius_cells``
     around its centre overlaps an occupied cell (see :func:`disk_offsets`).
 
-    Vectorised as one shifted OR per disk offset (a few dozen array operations), never a
-    loop over cells.
+    Separable, since every row of the disk is one run of offsets ``-w .. w``: the map is
+    first dilated along ``iy`` by each run's half-width ``w`` (grown one cell at a time),
+    then the rows of the disk are OR-ed in, shifted along ``ix``. About three times fewer
+    shifted ORs than one per offset of the disk, and never a loop over cells.
     """
     if occupied.ndim != 2:
         raise ValueError(f"occupied must be a 2-D array, got shape {occupied.shape}")
     occ = np.asarray(occupied, dtype=np.bool_)
-    out = occ.copy()
     nx, ny = occ.shape
-    for di, dj in disk_offsets(radius_cells):
-        if (di, dj) == (0, 0) or abs(di) >= nx or abs(dj) >= ny:
+    runs = _disk_runs(float(radius_cells))
+    along: dict[int, BoolArray] = {0: occ}
+    grown = occ
+    for w in range(1, max(w for _, w in runs) + 1):
+        grown = grown.copy()
+        if w < ny:
+            grown[:, w:] |= occ[:, :-w]  # occupied w cells below
+            grown[:, :-w] |= occ[:, w:]  # and w cells above
+        along[w] = grown
+    out = np.zeros_like(occ)
+    for di, w in runs:
+        if abs(di) >= nx:
             continue
-        # out[i, j] |= occ[i + di, j + dj] wherever both indices are inside the array
+        # out[i, :] |= along[w][i + di, :] wherever i + di is inside the array
         dst_x = slice(max(-di, 0), nx - max(di, 0))
         src_x = slice(max(di, 0), nx - max(-di, 0))
-        dst_y = slice(max(-dj, 0), ny - max(dj, 0))
-        src_y = slice(max(dj, 0), ny - max(-dj, 0))
-        out[dst_x, dst_y] |= occ[src_x, src_y]
+        out[dst_x] |= along[w][src_x]
     return out
+
+
+@functools.lru_cache(maxsize=64)
+def _disk_runs(radius_cells: float) -> tuple[tuple[int, int], ...]:
+    """The disk of :func:`disk_offsets` as one run ``dj = -w .. w`` per row ``di``:
+    ``((di, w), ...)``. A disk is symmetric and convex, so each row is such a run.
+    Cached: a planner inflates by the same two or three radii again and again."""
+    runs: dict[int, int] = {}
+    offsets = disk_offsets(radius_cells)
+    for di, dj in offsets:
+        runs[di] = max(runs.get(di, 0), abs(dj))
+    assert len(offsets) == sum(2 * w + 1 for w in runs.values()), "disk rows are runs"
+    return tuple(sorted(runs.items()))
 
 
 def _check_finite(x0: float, y0: float, x1: float, y1: float) -> None:

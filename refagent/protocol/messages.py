@@ -11,11 +11,10 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import cache
 from typing import Any, ClassVar, Literal
 
-import groundspec
 import jsonschema
+from groundspec.validation import check_message
 
 __all__ = [
     "PROTOCOL_VERSION",
@@ -246,13 +245,6 @@ _CLASSES: dict[str, type[Message]] = {
 }
 
 
-@cache
-def _validator() -> jsonschema.protocols.Validator:
-    schema = groundspec.message_schema()
-    validator: jsonschema.protocols.Validator = jsonschema.Draft202012Validator(schema)
-    return validator
-
-
 def _path(error: jsonschema.ValidationError) -> str:
     return ".".join(str(part) for part in error.absolute_path)
 
@@ -271,11 +263,9 @@ def parse_message(raw: str | bytes | Mapping[str, Any]) -> Message:
         obj = raw
     if not isinstance(obj, Mapping):
         raise MessageError("", f"must be a JSON object, got {type(obj).__name__}")
-    errors = sorted(_validator().iter_errors(obj), key=jsonschema.exceptions.relevance)
-    if errors:
-        best = jsonschema.exceptions.best_match(errors)
-        assert best is not None
-        raise MessageError(_path(best), best.message)
+    error = check_message(obj)
+    if error is not None:
+        raise MessageError(_path(error), error.message)
     cls = _CLASSES[obj["type"]]
     # JSON Schema counts 7.0 as an integer; the values we build hold Python ints.
     receiver = obj["receiver"]

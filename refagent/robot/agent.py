@@ -42,7 +42,7 @@ from refagent.protocol import (
 )
 
 from .config import RobotConfig
-from .navigation import Coverage, PathFollower, avoid, frontier_points, steer, wrap
+from .navigation import Coverage, PathFollower, avoid, avoid_reach, frontier_points, steer, wrap
 from .strategies import StrategyContext, make_strategy, places_to_ground, seen_markers
 
 __all__ = ["RobotAgent", "make_robot_agent"]
@@ -316,12 +316,15 @@ class RobotAgent:
 
     def _unmapped_echoes(self, sonar: Mapping[str, Any]) -> list[float | None]:
         """The sonar ranges with every echo from an occupied cell of the map (or next to
-        one) left out: what remains is what the map does not show, other robots above all."""
+        one) left out: what remains is what the map does not show, other robots above all.
+        Echoes too far to matter to `avoid` are passed on unchecked (the look-up is the
+        cost here, and most echoes are far)."""
         x, y, theta = self._pose
         offset = float(sonar.get("offset", 0.0))
+        reach_limit = avoid_reach(self.config.avoid_distance)
         out: list[float | None] = []
         for a, r in zip(sonar["angles"], sonar["ranges"], strict=True):
-            if r is not None and abs(a) <= UNMAPPED_CHECK_BEARING:
+            if r is not None and r < reach_limit and abs(a) <= UNMAPPED_CHECK_BEARING:
                 reach = offset + r
                 ex, ey = x + reach * math.cos(theta + a), y + reach * math.sin(theta + a)
                 if self.grid.occupied_near(ex, ey):

@@ -15,7 +15,7 @@ import numpy as np
 
 from refagent.brain import CellState, OccupancyGrid, Planner
 
-__all__ = ["PathFollower", "avoid", "frontier_points", "steer", "wrap"]
+__all__ = ["PathFollower", "avoid", "avoid_reach", "frontier_points", "steer", "wrap"]
 
 Point = tuple[float, float]
 Pose = tuple[float, float, float]
@@ -80,9 +80,16 @@ def avoid(
     if min(left, right) < distance:
         turn = max_w if left > right else -max_w
         return (0.0, turn)
-    if ahead < 2.0 * distance:
+    if ahead < avoid_reach(distance):
         v *= (ahead - distance) / distance
     return (v, w)
+
+
+def avoid_reach(distance: float) -> float:
+    """The range from which on an echo cannot change `avoid`'s command, whatever its
+    bearing: it slows down for echoes ahead closer than this and turns for nearer ones
+    still (ahead: `distance`; off the bow: `SIDE_SHARE` of it)."""
+    return 2.0 * distance
 
 
 #: Transducers this close to ahead count as ahead; those up to `_BOW` as off the bow.

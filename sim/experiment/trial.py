@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from refagent.robot import RobotAgent, make_robot_agent
+from sim.collector import quiet_collector
 from sim.layout import Layout, load_layout
 from sim.world import World
 
@@ -129,84 +130,89 @@ def run_trial(task: TrialTask, progress: Progress | None = None) -> dict[str, An
     robot_rows: list[dict[str, Any]] = []
     iteration_rows: list[dict[str, Any]] = []
     steps_limit = round(give_up * config.control_rate)
-    for iteration in range(task.iterations):
-        place = first
-        if iteration > 0:
-            place = placements(
-                layout, cell.team_size, seed, iteration, radius, config.spawn_separation
-            )
-        for robot_id in world.active_ids:
-            world.remove_robot(robot_id)
-        # messages of the last iteration (a finder's goal broadcast above all) must not
-        # reach robots that have begun the next one
-        world.radio.clear()
-        for robot_id in ids:
-            world.place_robot(robot_id, place.poses[robot_id])
-            agents[robot_id].hook({"hook": "begin_iteration"})
-        world.place_goal(*place.goal)
-        before = {i: Counter(agents[i].stats) for i in ids}
-        start = world.step_index
-        found_at: dict[int, float] = {}
-        told_at: dict[int, float] = {}
-        while world.active_ids and world.step_index - start < steps_limit:
-            world.step()
-            elapsed = (world.step_index - start) / config.control_rate
+    # the world and the team are built: from here on the loop's own churn is all the
+    # collector need watch (sim.collector)
+    with quiet_collector():
+        for iteration in range(task.iterations):
+            place = first
+            if iteration > 0:
+                place = placements(
+                    layout, cell.team_size, seed, iteration, radius, config.spawn_separation
+                )
             for robot_id in world.active_ids:
-                agent = agents[robot_id]
-                if agent.told_at is not None and robot_id not in told_at:
-                    told_at[robot_id] = elapsed
-                if agent.found_goal:
-                    found_at[robot_id] = elapsed
-                    world.remove_robot(robot_id)
-        duration = (world.step_index - start) / config.control_rate
-        world.clear_goal()
-        delta: Counter[str] = Counter()
-        for robot_id in ids:
-            d = Counter(agents[robot_id].stats)
-            d.subtract(before[robot_id])
-            delta.update({k: v for k, v in d.items() if v})
-        for robot_id in ids:
-            found = robot_id in found_at
-            told = told_at.get(robot_id)
-            if found:
-                told_first = told is not None and told <= found_at[robot_id]
-                learnt = "told_and_reached" if told_first else "found_itself"
-            else:
-                learnt = "told_not_reached" if told is not None else "not_learnt"
-            sx, sy, st = place.poses[robot_id]
-            robot_rows.append(
+                world.remove_robot(robot_id)
+            # messages of the last iteration (a finder's goal broadcast above all) must not
+            # reach robots that have begun the next one
+            world.radio.clear()
+            for robot_id in ids:
+                world.place_robot(robot_id, place.poses[robot_id])
+                agents[robot_id].hook({"hook": "begin_iteration"})
+            world.place_goal(*place.goal)
+            before = {i: Counter(agents[i].stats) for i in ids}
+            start = world.step_index
+            found_at: dict[int, float] = {}
+            told_at: dict[int, float] = {}
+            while world.active_ids and world.step_index - start < steps_limit:
+                world.step()
+                elapsed = (world.step_index - start) / config.control_rate
+                for robot_id in world.active_ids:
+                    agent = agents[robot_id]
+                    if agent.told_at is not None and robot_id not in told_at:
+                        told_at[robot_id] = elapsed
+                    if agent.found_goal:
+                        found_at[robot_id] = elapsed
+                        world.remove_robot(robot_id)
+            duration = (world.step_index - start) / config.control_rate
+            world.clear_goal()
+            delta: Counter[str] = Counter()
+            for robot_id in ids:
+                d = Counter(agents[robot_id].stats)
+                d.subtract(before[robot_id])
+                delta.update({k: v for k, v in d.items() if v})
+            for robot_id in ids:
+                found = robot_id in found_at
+                told = told_at.get(robot_id)
+                if found:
+                    told_first = told is not None and told <= found_at[robot_id]
+                    learnt = "told_and_reached" if told_first else "found_itself"
+                else:
+                    learnt = "told_not_reached" if told is not None else "not_learnt"
+                sx, sy, st = place.poses[robot_id]
+                robot_rows.append(
+                    {
+                        "iteration": iteration,
+                        "robot": robot_id,
+                        "time": found_at.get(robot_id, give_up),
+                        "found": found,
+                        "learnt": learnt,
+                        "told_at": told,
+                        "start_x": sx,
+                        "start_y": sy,
+                        "start_theta": st,
+                    }
+                )
+            held = [len(agents[i].store) for i in ids]
+            iteration_rows.append(
                 {
                     "iteration": iteration,
-                    "robot": robot_id,
-                    "time": found_at.get(robot_id, give_up),
-                    "found": found,
-                    "learnt": learnt,
-                    "told_at": told,
-                    "start_x": sx,
-                    "start_y": sy,
-                    "start_theta": st,
+                    "duration": duration,
+                    "goal_x": place.goal[0],
+                    "goal_y": place.goal[1],
+                    "groundings_held": sum(held),
+                    "groundings_mean": sum(held) / len(held),
+                    "made": sum(v for k, v in delta.items() if k.startswith("grounded_")),
+                    "meetings": delta.get("grounded_meeting", 0) // 2,
+                    "meeting_invitations": delta.get("sent_LABEL_MEETING_START", 0),
+                    "demonstrations": delta.get("sent_THIS_IS_LOC", 0),
+                    "demonstration_invitations": delta.get("sent_DEMO_LOC", 0),
+                    "conflicts": {
+                        k[5:]: v for k, v in sorted(delta.items()) if k.startswith("case_")
+                    },
+                    "stats": dict(sorted(delta.items())),
                 }
             )
-        held = [len(agents[i].store) for i in ids]
-        iteration_rows.append(
-            {
-                "iteration": iteration,
-                "duration": duration,
-                "goal_x": place.goal[0],
-                "goal_y": place.goal[1],
-                "groundings_held": sum(held),
-                "groundings_mean": sum(held) / len(held),
-                "made": sum(v for k, v in delta.items() if k.startswith("grounded_")),
-                "meetings": delta.get("grounded_meeting", 0) // 2,
-                "meeting_invitations": delta.get("sent_LABEL_MEETING_START", 0),
-                "demonstrations": delta.get("sent_THIS_IS_LOC", 0),
-                "demonstration_invitations": delta.get("sent_DEMO_LOC", 0),
-                "conflicts": {k[5:]: v for k, v in sorted(delta.items()) if k.startswith("case_")},
-                "stats": dict(sorted(delta.items())),
-            }
-        )
-        if progress is not None:
-            progress(trial_id, iteration + 1)
+            if progress is not None:
+                progress(trial_id, iteration + 1)
 
     groundings = []
     for robot_id in ids:

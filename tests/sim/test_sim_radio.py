@@ -184,7 +184,7 @@ def _corpus() -> list[Any]:
 
 
 def test_typed_validators_agree_with_the_full_schema() -> None:
-    from sim.radio import message_validator, typed_validators
+    from groundspec.validation import message_validator, typed_validators
 
     full = message_validator()
     typed = typed_validators()
