@@ -50,6 +50,8 @@ class QuadTree:
         label: free-leaf id of every cell of the map (``[ix, iy]``), -1 where blocked.
         component: connected-component id of each free leaf.
         graph: networkx graph on the free-leaf ids; edge data ``weight`` and ``portal``.
+            Its adjacency is built node by node as it is read (a search reads little of
+            it); treat the graph as read-only.
     """
 
     shape: tuple[int, int]
@@ -313,21 +315,166 @@ def _leaf_graph(
     cy = y0 + 0.5 * size
     weight = np.hypot(cx[a] - px, cy[a] - py) + np.hypot(cx[b] - px, cy[b] - py)
 
-    adj: dict[int, dict[int, dict[str, Any]]] = {k: {} for k in range(size.size)}
-    for ea, eb, w, qx, qy in zip(
-        a.tolist(), b.tolist(), weight.tolist(), px.tolist(), py.tolist(), strict=True
-    ):
-        data = {"weight": w, "portal": (qx, qy)}
-        adj[ea][eb] = data
-        adj[eb][ea] = data  # one data dict per undirected edge, as networkx keeps it
     graph = nx.Graph()
-    # Filled in networkx's documented dict-of-dict-of-dict layout (node -> neighbour ->
-    # edge data) directly: going through add_edges_from costs five times as much, and
-    # the planner rebuilds this graph each time the map changes. The pairs are distinct
-    # and both directions share one dict, which is all add_edges_from would ensure.
-    graph._adj.update(adj)
-    graph._node.update((k, {}) for k in range(size.size))
+    # networkx's documented dict-of-dict-of-dict layout (node -> neighbour -> edge data),
+    # with each node's row built when first asked for: a search reads the rows of the
+    # few leaves it expands (about one in twenty, measured on the robots' maps), and the
+    # planner rebuilds this graph each time the map changes.
+    graph._adj = _LazyAdjacency(size.size, a, b, weight, px, py)
+    graph._node = _LazyNodes(size.size)
     return graph, _components(size.size, a, b)
+
+
+class _LazyRows(dict[int, Any]):
+    """A dict of the keys ``0 .. n - 1`` whose values are made on first access.
+
+    Indexing makes the one value asked for; every way of looking at the whole (length,
+    membership, iteration, views, ``get``, copies, comparison) first makes them all, so
+    that to anything but indexing it is the complete dict.
+    """
+
+    def __init__(self, n: int) -> None:
+        super().__init__()
+        self._n = n
+        self._complete = n == 0
+
+    def _make(self, key: int) -> Any:
+        raise NotImplementedError
+
+    def __missing__(self, key: Any) -> Any:
+        if type(key) is not int or not 0 <= key < self._n or self._complete:
+            raise KeyError(key)
+        value = self._make(key)
+        dict.__setitem__(self, key, value)
+        return value
+
+    def _fill(self) -> None:
+        """Make every value, keeping the keys in order ``0 .. n - 1`` whatever the order
+        they were first asked for in (so iteration, and networkx's edge order with it,
+        is as for an eagerly filled dict)."""
+        if not self._complete:
+            made = dict(dict.items(self))
+            dict.clear(self)
+            for key in range(self._n):
+                dict.__setitem__(self, key, made[key] if key in made else self._make(key))
+            self._complete = True
+
+    def __contains__(self, key: object) -> bool:
+        if self._complete or dict.__contains__(self, key):
+            return dict.__contains__(self, key)
+        return type(key) is int and 0 <= key < self._n
+
+    def __len__(self) -> int:
+        self._fill()
+        return dict.__len__(self)
+
+    def __iter__(self) -> Any:
+        self._fill()
+        return dict.__iter__(self)
+
+    def keys(self) -> Any:
+        self._fill()
+        return dict.keys(self)
+
+    def values(self) -> Any:
+        self._fill()
+        return dict.values(self)
+
+    def items(self) -> Any:
+        self._fill()
+        return dict.items(self)
+
+    def get(self, key: Any, default: Any = None) -> Any:
+        return self[key] if key in self else default  # noqa: SIM401 (self.get is this)
+
+    def copy(self) -> dict[int, Any]:
+        self._fill()
+        return dict(dict.items(self))
+
+    def __eq__(self, other: object) -> bool:
+        self._fill()
+        return dict.__eq__(self, other)
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        self._fill()
+        return dict.__repr__(self)
+
+    def __setitem__(self, key: int, value: Any) -> None:
+        self._fill()  # a change by hand: from now on an ordinary dict
+        dict.__setitem__(self, key, value)
+
+    def __delitem__(self, key: int) -> None:
+        self._fill()
+        dict.__delitem__(self, key)
+
+    def pop(self, key: int, *default: Any) -> Any:
+        self._fill()
+        return dict.pop(self, key, *default)
+
+    def popitem(self) -> tuple[int, Any]:
+        self._fill()
+        return dict.popitem(self)
+
+    def setdefault(self, key: int, default: Any = None) -> Any:
+        self._fill()
+        return dict.setdefault(self, key, default)
+
+    def update(self, *args: Any, **kwargs: Any) -> None:
+        self._fill()
+        dict.update(self, *args, **kwargs)
+
+    def clear(self) -> None:
+        dict.clear(self)
+        self._complete = True
+
+
+class _LazyNodes(_LazyRows):
+    """The node attribute dicts: empty, one per leaf."""
+
+    def _make(self, key: int) -> dict[str, Any]:
+        return {}
+
+
+class _LazyAdjacency(_LazyRows):
+    """Each leaf's neighbours and the data of the edges to them, from the edge arrays.
+    The two rows of an edge share one data dict, as networkx keeps it."""
+
+    def __init__(
+        self,
+        n: int,
+        a: IntArray,
+        b: IntArray,
+        weight: FloatArray,
+        px: FloatArray,
+        py: FloatArray,
+    ) -> None:
+        super().__init__(n)
+        m = a.size
+        # both ends of each edge, edge by edge, sorted stably by node: a row lists its
+        # neighbours in edge order, as adding the edges one by one would (the order
+        # decides between equally good paths in a search)
+        ends = np.column_stack((a, b)).ravel()
+        order = np.argsort(ends, kind="stable")
+        self._start = np.searchsorted(ends[order], np.arange(n + 1)).tolist()
+        self._other = np.column_stack((b, a)).ravel()[order].tolist()
+        self._edge = np.repeat(np.arange(m), 2)[order].tolist()
+        self._weight = weight.tolist()
+        self._px = px.tolist()
+        self._py = py.tolist()
+        self._data: list[dict[str, Any] | None] = [None] * m
+
+    def _make(self, key: int) -> dict[int, dict[str, Any]]:
+        row: dict[int, dict[str, Any]] = {}
+        data = self._data
+        for pos in range(self._start[key], self._start[key + 1]):
+            e = self._edge[pos]
+            d = data[e]
+            if d is None:
+                d = data[e] = {"weight": self._weight[e], "portal": (self._px[e], self._py[e])}
+            row[self._other[pos]] = d
+        return row
 
 
 def _components(n: int, a: IntArray, b: IntArray) -> IntArray:
