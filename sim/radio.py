@@ -27,7 +27,8 @@ from groundspec.validation import check_message, message_validator, typed_valida
 
 __all__ = ["Radio", "RadioConfig", "RadioStats", "message_validator", "typed_validators"]
 
-# the validators live with the schema; re-exported here, where hosts have found them
+# message_validator and typed_validators live in groundspec.validation, with the schema;
+# they are re-exported here for hosts that import them from the radio
 
 
 @dataclass(frozen=True)
