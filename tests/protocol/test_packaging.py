@@ -20,7 +20,17 @@ def test_every_package_directory_is_listed_in_pyproject() -> None:
         for init in base.rglob("__init__.py"):
             rel = init.parent.relative_to(base)
             found.add(".".join((name, *rel.parts)) if rel.parts else name)
-    assert found == listed, f"missing {found - listed}, extra {listed - found}"
+    # directories of data files only are listed too, so that setuptools installs them
+    # without warning; each must exist and have its files declared as package data
+    data_only = listed - found
+    package_data = config["tool"]["setuptools"]["package-data"]
+    for name in data_only:
+        parent, _, leaf = name.rpartition(".")
+        assert parent in listed and (ROOT / mapping[parent.split(".")[0]]).exists(), name
+        directory = ROOT / mapping[name.split(".")[0]] / Path(*name.split(".")[1:])
+        assert directory.is_dir() and not (directory / "__init__.py").exists(), name
+        assert package_data.get(name), f"{name} is listed but has no package data"
+    assert found <= listed, f"missing {found - listed}"
 
 
 def test_spec_files_load_from_package() -> None:
