@@ -37,7 +37,8 @@ def quiet_collector(young_threshold: int = YOUNG_THRESHOLD) -> Iterator[None]:
     generation; the previous thresholds are restored and the objects unfrozen on exit.
 
     Enter it after the world and the agents are built, so that they are among the
-    frozen objects.
+    frozen objects. On exit every frozen object is unfrozen, also any frozen before
+    entry (`gc.unfreeze` has no partial form), so do not nest it in other freezing.
     """
     if young_threshold < 1:
         raise ValueError(f"young_threshold must be a positive integer, got {young_threshold!r}")

@@ -436,3 +436,28 @@ def test_same_input_same_path_and_bad_input_is_refused() -> None:
         PlannerConfig(robot_radius=-1.0)
     with pytest.raises(ValueError, match="power of two"):
         PlannerConfig(max_leaf_cells=12)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_leaf_graph_read_by_a_search_first_equals_one_read_whole(seed: int) -> None:
+    """The adjacency rows are made as a search reads them; whatever the order of reading,
+    the graph is the same networkx graph, rows and neighbours in the same order, and the
+    two rows of an edge share its data dict."""
+    rng = np.random.default_rng(seed)
+    blocked = random_map(rng)
+    whole = decompose(blocked, max_leaf=16).graph
+    rows_whole = [(k, list(row.items())) for k, row in whole.adj.items()]
+    searched = decompose(blocked, max_leaf=16)
+    n = searched.leaf_count
+    for _ in range(5):
+        searched.leaf_path(int(rng.integers(n)), int(rng.integers(n)))
+    graph = searched.graph
+    assert len(graph) == n and list(graph) == list(range(n)) and (n - 1) in graph
+    assert n not in graph and -1 not in graph and "0" not in graph
+    assert graph.adj.get(n) is None and graph.adj.get(0) is not None
+    assert [(k, list(row.items())) for k, row in graph.adj.items()] == rows_whole
+    assert graph.number_of_edges() == whole.number_of_edges()
+    for a, b, data in graph.edges(data=True):
+        assert graph.adj[b][a] is data and set(data) == {"weight", "portal"}
+    with pytest.raises(KeyError):
+        graph.adj[n]
