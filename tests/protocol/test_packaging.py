@@ -25,8 +25,7 @@ def test_every_package_directory_is_listed_in_pyproject() -> None:
     data_only = listed - found
     package_data = config["tool"]["setuptools"]["package-data"]
     for name in data_only:
-        parent, _, leaf = name.rpartition(".")
-        assert parent in listed and (ROOT / mapping[parent.split(".")[0]]).exists(), name
+        assert name.rpartition(".")[0] in listed, name
         directory = ROOT / mapping[name.split(".")[0]] / Path(*name.split(".")[1:])
         assert directory.is_dir() and not (directory / "__init__.py").exists(), name
         assert package_data.get(name), f"{name} is listed but has no package data"
