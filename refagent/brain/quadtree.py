@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import operator
 from dataclasses import dataclass, field
 from typing import Any, cast
 
@@ -341,11 +342,20 @@ class _LazyRows(dict[int, Any]):
     def _make(self, key: int) -> Any:
         raise NotImplementedError
 
+    def _index(self, key: object) -> int | None:
+        """The key as a node id that may still be made, else None."""
+        try:
+            k = operator.index(key)  # type: ignore[arg-type]
+        except TypeError:
+            return None
+        return k if 0 <= k < self._n and not self._complete else None
+
     def __missing__(self, key: Any) -> Any:
-        if type(key) is not int or not 0 <= key < self._n or self._complete:
+        k = self._index(key)
+        if k is None:
             raise KeyError(key)
-        value = self._make(key)
-        dict.__setitem__(self, key, value)
+        value = self._make(k)
+        dict.__setitem__(self, k, value)
         return value
 
     def _fill(self) -> None:
@@ -360,9 +370,7 @@ class _LazyRows(dict[int, Any]):
             self._complete = True
 
     def __contains__(self, key: object) -> bool:
-        if self._complete or dict.__contains__(self, key):
-            return dict.__contains__(self, key)
-        return type(key) is int and 0 <= key < self._n
+        return dict.__contains__(self, key) or self._index(key) is not None
 
     def __len__(self) -> int:
         self._fill()
@@ -428,6 +436,9 @@ class _LazyRows(dict[int, Any]):
     def clear(self) -> None:
         dict.clear(self)
         self._complete = True
+
+    def __reduce__(self) -> tuple[type[dict[int, Any]], tuple[dict[int, Any]]]:
+        return (dict, (self.copy(),))  # pickled and copied as the complete, plain dict
 
 
 class _LazyNodes(_LazyRows):

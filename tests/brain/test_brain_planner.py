@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import copy
 import itertools
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -461,3 +463,9 @@ def test_leaf_graph_read_by_a_search_first_equals_one_read_whole(seed: int) -> N
         assert graph.adj[b][a] is data and set(data) == {"weight", "portal"}
     with pytest.raises(KeyError):
         graph.adj[n]
+    # a numpy integer names a node as an int does, before and after the rows are made
+    fresh = decompose(blocked, max_leaf=16).graph
+    assert np.int64(1) in fresh and fresh.adj[np.int64(1)] == whole.adj[1]
+    # copies and pickles are the complete graph
+    for other in (copy.deepcopy(fresh), pickle.loads(pickle.dumps(fresh))):
+        assert [(k, list(row.items())) for k, row in other.adj.items()] == rows_whole
