@@ -436,16 +436,17 @@ class OccupancyGrid:
         # only the arc near the axis gains occupancy (see `_fuse_beams`)
         occ = (along >= dist * math.cos(hit_half)) & (np.abs(dist - p[:, 4]) <= half_t + 1e-9)
         delta = np.where(free, cfg.logodds_free, 0.0) + np.where(occ, cfg.logodds_occupied, 0.0)
-        touched = delta != 0.0
-        if not touched.any():
+        if not delta.any():
             return
-        ti, tj = all_i[touched], all_j[touched]
-        i_lo, i_hi = int(ti.min()), int(ti.max())
-        j_lo, j_hi = int(tj.min()), int(tj.max())
-        self.ensure_cells(int(all_i.min()), int(all_j.min()), int(all_i.max()), int(all_j.max()))
+        # summed over the box of all candidates, untouched ones included: their zero adds
+        # nothing, and clipping a cell already within the clamps leaves it as it is, so
+        # this equals summing the touched cells only, without selecting them first
+        i_lo, i_hi = int(all_i.min()), int(all_i.max())
+        j_lo, j_hi = int(all_j.min()), int(all_j.max())
+        self.ensure_cells(i_lo, j_lo, i_hi, j_hi)
         wnx, wny = i_hi - i_lo + 1, j_hi - j_lo + 1
-        flat = (ti - i_lo) * wny + (tj - j_lo)
-        total = np.bincount(flat, weights=delta[touched], minlength=wnx * wny)
+        flat = (all_i - i_lo) * wny + (all_j - j_lo)
+        total = np.bincount(flat, weights=delta, minlength=wnx * wny)
         ox, oy = i_lo - self._i0, j_lo - self._j0
         window = self._lo[ox : ox + wnx, oy : oy + wny]
         np.clip(window + total.reshape(wnx, wny), cfg.logodds_min, cfg.logodds_max, out=window)
