@@ -329,9 +329,10 @@ def _leaf_graph(
 class _LazyRows(dict[int, Any]):
     """A dict of the keys ``0 .. n - 1`` whose values are made on first access.
 
-    Indexing makes the one value asked for; every way of looking at the whole (length,
-    membership, iteration, views, ``get``, copies, comparison) first makes them all, so
-    that to anything but indexing it is the complete dict.
+    Indexing and ``get`` make the one value asked for, and membership answers without
+    making any; every other way of looking at the whole (length, iteration, views,
+    copies, comparison) or of changing it first makes them all, so that to anything but
+    indexing it is the complete dict.
     """
 
     def __init__(self, n: int) -> None:
@@ -372,66 +373,10 @@ class _LazyRows(dict[int, Any]):
     def __contains__(self, key: object) -> bool:
         return dict.__contains__(self, key) or self._index(key) is not None
 
-    def __len__(self) -> int:
-        self._fill()
-        return dict.__len__(self)
-
-    def __iter__(self) -> Any:
-        self._fill()
-        return dict.__iter__(self)
-
-    def keys(self) -> Any:
-        self._fill()
-        return dict.keys(self)
-
-    def values(self) -> Any:
-        self._fill()
-        return dict.values(self)
-
-    def items(self) -> Any:
-        self._fill()
-        return dict.items(self)
-
     def get(self, key: Any, default: Any = None) -> Any:
         return self[key] if key in self else default  # noqa: SIM401 (self.get is this)
 
-    def copy(self) -> dict[int, Any]:
-        self._fill()
-        return dict(dict.items(self))
-
-    def __eq__(self, other: object) -> bool:
-        self._fill()
-        return dict.__eq__(self, other)
-
-    __hash__ = None
-
-    def __repr__(self) -> str:
-        self._fill()
-        return dict.__repr__(self)
-
-    def __setitem__(self, key: int, value: Any) -> None:
-        self._fill()  # a change by hand: from now on an ordinary dict
-        dict.__setitem__(self, key, value)
-
-    def __delitem__(self, key: int) -> None:
-        self._fill()
-        dict.__delitem__(self, key)
-
-    def pop(self, key: int, *default: Any) -> Any:
-        self._fill()
-        return dict.pop(self, key, *default)
-
-    def popitem(self) -> tuple[int, Any]:
-        self._fill()
-        return dict.popitem(self)
-
-    def setdefault(self, key: int, default: Any = None) -> Any:
-        self._fill()
-        return dict.setdefault(self, key, default)
-
-    def update(self, *args: Any, **kwargs: Any) -> None:
-        self._fill()
-        dict.update(self, *args, **kwargs)
+    __hash__ = None  # a dict, so unhashable (the __eq__ set below does not imply it)
 
     def clear(self) -> None:
         dict.clear(self)
@@ -439,6 +384,39 @@ class _LazyRows(dict[int, Any]):
 
     def __reduce__(self) -> tuple[type[dict[int, Any]], tuple[dict[int, Any]]]:
         return (dict, (self.copy(),))  # pickled and copied as the complete, plain dict
+
+
+def _filled_first(name: str) -> Any:
+    """The dict method ``name``, run after every value of the `_LazyRows` is made."""
+    method = getattr(dict, name)
+
+    def call(self: _LazyRows, *args: Any, **kwargs: Any) -> Any:
+        self._fill()
+        return method(self, *args, **kwargs)
+
+    call.__name__ = call.__qualname__ = name
+    return call
+
+
+# every way of looking at the whole, and every change by hand (after which the rows are
+# an ordinary dict); indexing, membership and `get` stay lazy
+for _name in (
+    "__len__",
+    "__iter__",
+    "keys",
+    "values",
+    "items",
+    "copy",
+    "__eq__",
+    "__repr__",
+    "__setitem__",
+    "__delitem__",
+    "pop",
+    "popitem",
+    "setdefault",
+    "update",
+):
+    setattr(_LazyRows, _name, _filled_first(_name))
 
 
 class _LazyNodes(_LazyRows):
