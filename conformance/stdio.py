@@ -28,6 +28,7 @@ process and never feed the harness's virtual time.
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import os
 import selectors
@@ -38,7 +39,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Mapping, Sequence
-from typing import IO, Any
+from typing import IO, Any, cast
 
 from conformance.adapters import AgentHandle, HandleFactory, check_hook_request
 from conformance.errors import (
@@ -98,7 +99,10 @@ class _StderrRing:
     def __init__(self, stream: IO[bytes], keep: int, max_line: int) -> None:
         self.lines: deque[str] = deque(maxlen=keep)
         self._lock = threading.Lock()
-        self._stream = stream
+        # The agent's pipes are unbuffered (bufsize=0), and readline on an unbuffered
+        # stream reads one byte per system call: an agent logging megabytes would then
+        # block on its full stderr pipe and look hung. Read through a buffer instead.
+        self._stream = io.BufferedReader(cast(io.RawIOBase, stream), buffer_size=1 << 16)
         self._max_line = max_line
         self._thread = threading.Thread(target=self._run, name="agent-stderr", daemon=True)
         self._thread.start()

@@ -23,6 +23,7 @@ Modes:
   ignore_shutdown  behaves, but keeps running after shutdown
   exit_nonzero     behaves, but exits with status 5 on shutdown
   stderr_flood     writes 5000 lines to stderr on every step, then answers
+  stderr_volume    writes 8 MiB to stderr on every step (long lines), then answers
   stdout_close     answers one step, closes stdout, and keeps running
   double_answer    answers the second step with two lines
 """
@@ -111,6 +112,13 @@ def main(mode: str) -> int:
         elif mode == "stderr_flood":
             for i in range(5000):
                 print(f"noise {steps}.{i}", file=sys.stderr)
+            sys.stderr.flush()
+            say(EMPTY)
+        elif mode == "stderr_volume":
+            line = "x" * (1 << 20) + "\n"
+            for _ in range(8):
+                sys.stderr.write(line)
+            sys.stderr.write(f"volume {steps}\n")
             sys.stderr.flush()
             say(EMPTY)
         elif mode == "double_answer" and steps == 2:

@@ -243,6 +243,21 @@ def test_stderr_flood_never_blocks_and_keeps_only_the_last_lines() -> None:
     assert err[-1] == "noise 3.4999"
 
 
+def test_megabytes_of_stderr_are_drained_within_the_answer_timeout() -> None:
+    # 8 MiB per step against a 1 s answer timeout: read a byte per system call (as an
+    # unbuffered pipe's readline does) the agent blocks on its full stderr pipe for
+    # seconds and reads as hung
+    handle = broken("stderr_volume", stderr_lines=3)
+    for i in range(3):
+        handle.step(minimal_observation(0.1 * i))
+    handle.close()
+    assert handle.exit_code == 0
+    err = handle.stderr_tail()
+    assert err[-1] == "volume 3"
+    # a line longer than the 1 MiB limit is kept in pieces, each quoted cut short
+    assert err[0].endswith(f"... ({1 << 20} bytes)")
+
+
 def test_agent_closing_stdout_is_a_crash() -> None:
     err, pid = step_failure("stdout_close", ok_steps=1)
     assert isinstance(err, AgentCrashed)
