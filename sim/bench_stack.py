@@ -7,7 +7,7 @@ and how the CPU time splits between the agents and the world. The project's targ
 at least 100x real time.
 
 Run ``python -m sim.bench_stack`` (options: ``--robots``, ``--seconds``, ``--layout``,
-``--strategy``, ``--seed``).
+``--strategy``, ``--seed``, ``--repeat``).
 """
 
 from __future__ import annotations
@@ -52,8 +52,35 @@ def run_stack_bench(
     layout: str = "office_11",
     strategy: str = "label_at_meeting",
     seed: int = 1,
+    repeat: int = 1,
 ) -> dict[str, float]:
-    """Run the scenario once; returns the figures."""
+    """Run the scenario ``repeat`` times from scratch; returns the figures of the quickest
+    run by CPU time (as ``timeit`` does: other load on the machine only ever slows a run
+    down, and every run simulates exactly the same thing)."""
+    if robots < 1 or seconds <= 0 or repeat < 1:
+        raise ValueError("robots and repeat must be at least 1, seconds positive")
+    best: tuple[float, float, float] | None = None
+    for _ in range(repeat):
+        run = _run_once(robots, seconds, layout, strategy, seed)
+        if best is None or run[1] < best[1]:
+            best = run
+    assert best is not None
+    wall, cpu, agent_cpu = best
+    return {
+        "robots": robots,
+        "seconds": seconds,
+        "wall": wall,
+        "cpu": cpu,
+        "agent_cpu": agent_cpu,
+        "cpu_factor": seconds / cpu,
+        "wall_factor": seconds / wall,
+    }
+
+
+def _run_once(
+    robots: int, seconds: float, layout: str, strategy: str, seed: int
+) -> tuple[float, float, float]:
+    """Wall time, CPU time and the agents' CPU time of one run."""
     world = World(layout, np.random.default_rng(seed))
     agent_cpu = [0.0]
 
@@ -64,16 +91,7 @@ def run_stack_bench(
     wall0, cpu0 = time.perf_counter(), time.process_time()
     with quiet_collector():  # as the experiment runner does (sim.experiment.trial)
         world.run(seconds)
-    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-    return {
-        "robots": robots,
-        "seconds": seconds,
-        "wall": wall,
-        "cpu": cpu,
-        "agent_cpu": agent_cpu[0],
-        "cpu_factor": seconds / cpu,
-        "wall_factor": seconds / wall,
-    }
+    return time.perf_counter() - wall0, time.process_time() - cpu0, agent_cpu[0]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -83,8 +101,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--layout", default="office_11")
     parser.add_argument("--strategy", default="label_at_meeting", choices=STRATEGIES)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--repeat", type=int, default=1, help="runs; the quickest counts")
     args = parser.parse_args(argv)
-    r = run_stack_bench(args.robots, args.seconds, args.layout, args.strategy, args.seed)
+    try:
+        r = run_stack_bench(
+            args.robots, args.seconds, args.layout, args.strategy, args.seed, args.repeat
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
     verdict = "meets" if r["cpu_factor"] >= TARGET_REAL_TIME_FACTOR else "misses"
     print(
         f"{r['robots']:.0f} robots ({args.strategy}), {args.layout}, {r['seconds']:.0f} s "
@@ -95,7 +119,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{TARGET_REAL_TIME_FACTOR:.0f}x target); {r['wall_factor']:.1f}x by wall clock"
     )
     share = 100.0 * r["agent_cpu"] / r["cpu"]
-    print(f"CPU split: agents {share:.0f} %, world {100.0 - share:.0f} %")
+    print(
+        f"CPU split: agents {share:.0f} %, world {100.0 - share:.0f} %; the agents alone "
+        f"run at {r['seconds'] / max(r['agent_cpu'], 1e-9):.1f}x"
+    )
     return 0
 
 
