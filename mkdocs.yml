@@ -72,6 +72,7 @@ nav:
   - Home: index.md
   - Guides:
       - Implement the protocol yourself: guides/implement.md
+      - A complete agent in JavaScript: examples/js/README.md
       - Embed refagent in your stack: guides/embed.md
       - Reproduce the paper: guides/reproduce.md
       - Add a layout, strategy or noise model: guides/extend.md

@@ -66,6 +66,8 @@ def test_guides_include_the_example_agent(site: Path) -> None:
     html = _html(site, "guides/implement")
     assert 'class</span><span class="w"> </span><span class="nc">Agent' in html
     assert (site / "examples" / "stdio_agent.py").is_file()  # downloadable
+    assert (site / "examples" / "js" / "agent.mjs").is_file()
+    assert "A JavaScript agent of the grounding protocols" in _html(site, "examples/js")
 
 
 def test_search_index_knows_the_clauses(site: Path) -> None:
