@@ -5,7 +5,7 @@
 parameters:
   label_min:             {value: 0,     unit: "",  clause: KB-3,  meaning: "smallest label"}
   label_max:             {value: 10000, unit: "",  clause: KB-3,  meaning: "largest label (inclusive)"}
-  epsilon:               {value: 0.5,   unit: m,   clause: KB-5,  meaning: "two locations closer than this are the same place"}
+  epsilon:               {value: 0.5,   unit: m,   clause: KB-5,  meaning: "two locations at most this far apart are the same place"}
   flood_radius:          {value: 1.5,   unit: m,   clause: KB-7,  meaning: "radius of the flooding guard"}
   meeting_range:         {value: 4.0,   unit: m,   clause: LM-1,  meaning: "a peer seen within this range may be invited to a meeting"}
   meeting_refcount:      {value: 2,     unit: "",  clause: LM-6,  meaning: "reference count of a grounding made at a meeting"}

@@ -69,8 +69,20 @@ class ProtocolParams:
     def __post_init__(self) -> None:
         if self.label_max < self.label_min:
             raise ParameterError("label_max must not be smaller than label_min")
+        schema_max = _schema_label_max()
+        if self.label_max > schema_max:
+            raise ParameterError(
+                f"label_max must be at most {schema_max}, the largest label the message "
+                f"schema allows (KB-3), got {self.label_max}"
+            )
         if self.meeting_refcount < 1:
             raise ParameterError("meeting_refcount must be at least 1")
+
+
+def _schema_label_max() -> int:
+    """The largest label a message may carry, from the message schema (one place)."""
+    maximum: int = groundspec.message_schema()["$defs"]["label"]["maximum"]
+    return maximum
 
 
 def _checked(name: str, value: Any, annotation: object) -> Any:

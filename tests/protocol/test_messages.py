@@ -74,6 +74,7 @@ GOOD = m.ThisIsLoc(
         ({"receiver": "*"}, "receiver"),
         ({"conv": ""}, "conv"),
         ({"conv": "a b"}, "conv"),
+        ({"conv": "c1\n"}, "conv"),  # '$' in Python's re matches before a final newline
         ({"msg_id": -1}, "msg_id"),
         ({"in_reply_to": "x"}, "in_reply_to"),
         ({"body": {"label": 7}}, "body"),

@@ -94,4 +94,8 @@ def test_parameters_validate() -> None:
         ProtocolParams.from_mapping({"label_max": 10.5})
     with pytest.raises(ValueError, match="must not be negative"):
         ProtocolParams.from_mapping({"epsilon": -1})
+    # a label above the message schema's maximum could never be sent
+    with pytest.raises(ValueError, match="label_max must be at most 10000"):
+        ProtocolParams.from_mapping({"label_max": 10001})
+    assert ProtocolParams.from_mapping({"label_max": 10000}).label_max == 10000
     assert ProtocolParams.from_mapping({"epsilon": 1}).epsilon == 1.0
