@@ -16,6 +16,7 @@ from .messages import (
     LabelMeetingDecline,
     LabelMeetingLocName,
     LabelMeetingStart,
+    Message,
 )
 
 __all__ = ["MEETING", "Meeting"]
@@ -170,14 +171,35 @@ class Meeting(Conversation):
         self.agreed: int | None = None
         self.place_at_proposal: tuple[float, float] | None = None
 
+    def handle(self, input: str, message: Message | None = None) -> Transition:
+        if (
+            isinstance(message, LabelMeetingLocName)
+            and self._taken(message.label)
+            and not self.core.store.has_fresh_label(self.proposed)
+        ):
+            # LM-7 asks for a counter-proposal, and no label is left to propose (KB-3):
+            # the agent gives the meeting up instead (AG-12)
+            return super().handle("decision:abort")
+        return super().handle(input, message)
+
+    def _taken(self, label: int) -> bool:
+        """Whether this agent holds `label` or proposed it in this meeting (LM-6, LM-7)."""
+        return label in self.core.store or label in self.proposed
+
     def _incoming_label(self) -> int:
         assert isinstance(self.message, LabelMeetingLocName | LabelMeetingAccept)
         return self.message.label
 
     # ---- guards ----------------------------------------------------------------
+    def guard_available(self) -> bool:
+        # an agent with no fresh label left could not propose one (LM.R01): KB-3
+        return super().guard_available() and self.core.store.has_fresh_label()
+
+    def guard_unavailable(self) -> bool:
+        return not self.guard_available()
+
     def guard_label_free(self) -> bool:
-        label = self._incoming_label()
-        return label not in self.core.store and label not in self.proposed
+        return not self._taken(self._incoming_label())
 
     def guard_label_taken(self) -> bool:
         return not self.guard_label_free()

@@ -83,12 +83,19 @@ class GroundingStore:
         """Groundings at most `radius` from (x, y), in label order."""
         return [g for g in self if g.distance_to(x, y) <= radius]
 
-    def fresh_label(self, rng: np.random.Generator, reserved: Iterable[int] = ()) -> int:
-        """Draw a label not held and not reserved (KB-3)."""
+    def has_fresh_label(self, reserved: Iterable[int] = ()) -> bool:
+        """Whether some label of label_min..label_max is neither held nor reserved (KB-3)."""
         taken = set(self._by_label) | set(reserved)
         lo, hi = self.params.label_min, self.params.label_max
-        if len(taken) > hi - lo and taken.issuperset(range(lo, hi + 1)):
+        return len(taken) <= hi - lo or not taken.issuperset(range(lo, hi + 1))
+
+    def fresh_label(self, rng: np.random.Generator, reserved: Iterable[int] = ()) -> int:
+        """Draw a label not held and not reserved (KB-3); StoreError when none is left."""
+        reserved = tuple(reserved)
+        if not self.has_fresh_label(reserved):
             raise StoreError("every label is in use")
+        taken = set(self._by_label) | set(reserved)
+        lo, hi = self.params.label_min, self.params.label_max
         while True:
             label = int(rng.integers(lo, hi + 1))
             if label not in taken:

@@ -211,6 +211,8 @@ class RobotAgent:
     def _make_grounding(self, x: float, y: float, how: str) -> None:
         # places_to_ground gives places only with no conversation held, so no label is
         # reserved (LM-5)
+        if self.store.at(x, y) is None and not self.store.has_fresh_label():
+            return  # every label is in use (KB-3): this place stays unnamed
         grounding, made = self.store.make(x, y, self.rng)
         if made:
             self.core.record(Grounded(how, None, grounding))

@@ -38,7 +38,7 @@ roles:
       NEGOTIATING: {waiting: true, timer: meeting, description: "Sent a proposal; waits for acceptance or a counter-proposal."}
 guards:
   may_initiate: {clause: AG-2, description: "The agent holds no conversation, is not cooling down (AG-5) and is not backing off from this protocol (AG-6)."}
-  available: {clause: AG-5, description: "The agent is not cooling down and its brain is willing to take part."}
+  available: {clause: AG-5, description: "The agent is not cooling down, its brain is willing to take part, and it has a fresh label left to propose (KB-3)."}
   unavailable: {clause: AG-5, description: "Not available."}
   label_free: {clause: LM-6, description: "The proposed label is neither held (KB-2) nor reserved (LM-5) by this agent."}
   label_taken: {clause: LM-7, description: "The proposed label is held or reserved by this agent."}

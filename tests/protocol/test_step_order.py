@@ -1,4 +1,4 @@
-"""AG-15: a step's messages are processed before the timers that expire at its time."""
+"""The order of work within a step (AG-15), and an agent whose labels are all in use (KB-3)."""
 
 from __future__ import annotations
 
@@ -62,3 +62,32 @@ def test_the_timer_fires_when_no_reply_came_in_time() -> None:
     agent.step(obs(17.5, []))
     agent.step(obs(17.6, [accept]))  # too late: the meeting has ended
     assert labels(agent) == []
+
+
+def test_an_agent_with_no_label_left_declines_a_meeting() -> None:
+    # KB-3 with every label held: LM.R01 could not propose, so the agent is unavailable
+    agent = ProtocolAgent(2, np.random.default_rng(7), {"protocol": {"label_max": 0}})
+    agent.hook({"hook": "create_grounding", "x": 10.0, "y": 0.0})
+    sent = agent.step(obs(1.0, [START]))["messages"]
+    (answer,) = [m for m in sent if m["conv"] == START["conv"]]
+    assert answer["type"] == "LABEL_MEETING_DECLINE"
+    assert labels(agent) == [0]
+
+
+def test_a_counter_proposal_with_no_label_left_gives_the_meeting_up() -> None:
+    # labels 0..1: the responder proposes one, the initiator proposes the other back,
+    # which the responder holds; no label is left to counter with, so it aborts (AG-12)
+    agent = ProtocolAgent(2, np.random.default_rng(7), {"protocol": {"label_max": 1}})
+    (proposal,) = agent.step(obs(1.0, [START]))["messages"]
+    mine = proposal["body"]["label"]
+    agent.hook({"hook": "create_grounding", "x": 10.0, "y": 0.0, "label": 1 - mine})
+    counter = {
+        **START,
+        "type": "LABEL_MEETING_LOC_NAME",
+        "msg_id": 1000001,
+        "in_reply_to": proposal["msg_id"],
+        "body": {"label": 1 - mine},
+    }
+    action = agent.step(obs(1.1, [counter]))
+    assert action["messages"] == [] and action["motion"] == {"kind": "resume"}
+    assert labels(agent) == [1 - mine]
