@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from typing import Any
 
 import groundspec
 import jsonschema
@@ -93,8 +94,18 @@ def test_stdio_session() -> None:
     assert answers[5]["port"] == "error" and "x must be a finite number" in answers[5]["error"]
 
 
-def test_stdio_rejects_another_port_version() -> None:
-    frame = {"port": "init", "port_version": 2, "agent_id": 3, "seed": 1, "params": {}}
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        ({"port_version": 2}, "port_version"),
+        ({"params": {"protocol": {"epsilon": "wide"}}}, "epsilon"),  # PORT-10
+        ({"params": {"colour": "red"}}, "colour"),
+    ],
+)
+def test_stdio_answers_an_init_it_cannot_honour_with_an_error(
+    change: dict[str, Any], named: str
+) -> None:
+    frame = {"port": "init", "port_version": 1, "agent_id": 3, "seed": 1, "params": {}, **change}
     proc = subprocess.run(
         [sys.executable, "-m", "refagent.stdio"],
         input=json.dumps(frame) + "\n",
@@ -104,7 +115,7 @@ def test_stdio_rejects_another_port_version() -> None:
         check=False,
     )
     (answer,) = [json.loads(line) for line in proc.stdout.splitlines()]
-    assert answer["port"] == "error" and "port_version" in answer["error"]
+    assert answer["port"] == "error" and named in answer["error"]
 
 
 def test_agent_rejects_bad_parameters() -> None:
