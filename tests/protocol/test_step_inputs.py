@@ -1,4 +1,5 @@
-"""The order of work within a step (AG-15), and an agent whose labels are all in use (KB-3)."""
+"""How an agent takes a step's inputs: their order (AG-15), what it discards (AG-8), and
+what it does when every label is in use (KB-3)."""
 
 from __future__ import annotations
 
@@ -91,3 +92,14 @@ def test_a_counter_proposal_with_no_label_left_gives_the_meeting_up() -> None:
     action = agent.step(obs(1.1, [counter]))
     assert action["messages"] == [] and action["motion"] == {"kind": "resume"}
     assert labels(agent) == [1 - mine]
+
+
+def test_messages_from_itself_or_for_another_agent_are_discarded() -> None:
+    # AG-8: neither an invitation that names the agent as its own sender nor one
+    # addressed to agent 3 is answered, and neither is remembered (AG-9)
+    agent = ProtocolAgent(2, np.random.default_rng(7), {"autonomous": False})
+    own = {**START, "sender": 2}
+    other = {**START, "receiver": 3, "msg_id": 1000005}
+    assert agent.step(obs(1.0, [own, other]))["messages"] == []
+    (answer,) = agent.step(obs(1.1, [START]))["messages"]  # the real one is answered
+    assert answer["type"] == "LABEL_MEETING_LOC_NAME"
