@@ -58,6 +58,10 @@ _ALL = [
     Case("AG-9.duplicate", "a message already processed is discarded"),
     Case("AG-10.machine", "every message and motion request is explained by the state machines"),
     Case("AG-11.motion", "during a conversation the motion is the conversation's"),
+    Case(
+        "AG-15.order",
+        "an acceptance that arrives in the step of the meeting timeout still grounds the label",
+    ),
     Case("LM-5.fresh", "a proposal carries a label neither held nor proposed before"),
     Case("LM-6.place", "a meeting grounds the label at the midpoint with meeting_refcount"),
     Case("LM-6.agree", "after a fault-free meeting both hold the label at one world place"),

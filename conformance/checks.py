@@ -551,13 +551,15 @@ class Checker:
         convs: Mapping[str, Conv],
         after: Mapping[int, tuple[float, float, int]],
     ) -> None:
-        agreed: list[tuple[Conv, int, tuple[float, float] | None]] = []
+        # (conversation, label, meeting place, whether the acceptance arrived in the step
+        # in which the meeting timer expired: then AG-15 decides that it still counts)
+        agreed: list[tuple[Conv, int, tuple[float, float] | None, bool]] = []
         for s in view.sent:
             conv = convs.get(str(s["conv"]))
             seen = self.last_seen.get(a, {}).get(conv.peer) if conv is not None else None
             if s["type"] == "LABEL_MEETING_ACCEPT" and conv is not None and seen is not None:
                 here = ((view.pose[0] + seen[1][0]) / 2.0, (view.pose[1] + seen[1][1]) / 2.0)
-                agreed.append((conv, int(s["body"]["label"]), here))
+                agreed.append((conv, int(s["body"]["label"]), here, False))
         for it in view.inbox:
             m = it.message
             if it.kind != "valid" or m is None or m["type"] != "LABEL_MEETING_ACCEPT":
@@ -571,20 +573,29 @@ class Checker:
                 and m["body"]["label"] == conv.proposed[-1]
             ):
                 label = int(m["body"]["label"])
-                agreed.append((conv, label, self._proposal_mid.get((a, conv.conv_id, label))))
-        for conv, label, mid in agreed:
+                late = conv.deadline is not None and view.t >= conv.deadline - 1e-9
+                mid = self._proposal_mid.get((a, conv.conv_id, label))
+                agreed.append((conv, label, mid, late))
+        for conv, label, mid, late in agreed:
             if mid is None:
                 continue  # LM-6: an agent that never perceived the peer grounds nothing
-            self.exercise("LM-6.place")
+            case = "AG-15.order" if late else "LM-6.place"
+            self.exercise(case)
             got = after.get(label)
             count = int(self.params["meeting_refcount"])
             if got is None or _dist((got[0], got[1]), mid) > self.tolerance or got[2] != count:
+                why = (
+                    " (the acceptance arrived in the step in which the meeting timer expired, "
+                    "and a step's messages come before its timers)"
+                    if late
+                    else ""
+                )
                 self.violation(
-                    "LM-6.place",
+                    case,
                     a,
                     f"A{a} agreed label {label} with A{conv.peer}: it must hold it at the "
                     f"midpoint ({mid[0]:.2f}, {mid[1]:.2f}) with refcount {count}; it holds "
-                    f"{got}",
+                    f"{got}{why}",
                 )
             first = self._meeting.get(conv.conv_id)
             if first is None:

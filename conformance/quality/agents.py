@@ -41,6 +41,7 @@ __all__ = [
     "replies_to_strangers",
     "symbolic_angle_in_degrees",
     "ties_to_demonstrator",
+    "timers_before_messages",
 ]
 
 Patch = tuple[Any, str, Any]
@@ -175,6 +176,26 @@ def no_follow_timeout(agent_id: int, rng: np.random.Generator, params: Mapping[s
 def no_meeting_timeout(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
     """The meeting timer never fires: a meeting can wait forever (LM-8)."""
     return _make(agent_id, rng, params, _skip_timer("meeting"))
+
+
+def timers_before_messages(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """A step's expired timer fires before the step's messages are taken (AG-15): a
+    reply that arrives in the step of its timeout is lost."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.core import ProtocolCore
+
+        original = ProtocolCore.receive
+
+        def receive(self: Any, raw: Any, now: float) -> None:
+            self.handle_timers(now)
+            original(self, raw, now)
+
+        return [(ProtocolCore, "receive", receive)]
+
+    return _make(agent_id, rng, params, patches)
 
 
 # -- routing and engagement ---------------------------------------------------------------

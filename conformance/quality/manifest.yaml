@@ -23,6 +23,11 @@ agents:
     breaks: LX-9
     catches: [LX-9.timeout]
     description: the observer's follow timer never fires
+  - name: timers_before_messages
+    factory: conformance.quality.agents:timers_before_messages
+    breaks: AG-15
+    catches: [AG-15.order]
+    description: an expired timer fires before the step's messages, so a reply in the step of its timeout is lost
   - name: no_meeting_timeout
     factory: conformance.quality.agents:no_meeting_timeout
     breaks: LM-8
