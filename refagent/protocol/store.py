@@ -85,21 +85,25 @@ class GroundingStore:
 
     def has_fresh_label(self, reserved: Iterable[int] = ()) -> bool:
         """Whether some label of label_min..label_max is neither held nor reserved (KB-3)."""
-        taken = set(self._by_label) | set(reserved)
-        lo, hi = self.params.label_min, self.params.label_max
-        return len(taken) <= hi - lo or not taken.issuperset(range(lo, hi + 1))
+        return self._has_free(self._taken(reserved))
 
     def fresh_label(self, rng: np.random.Generator, reserved: Iterable[int] = ()) -> int:
         """Draw a label not held and not reserved (KB-3); StoreError when none is left."""
-        reserved = tuple(reserved)
-        if not self.has_fresh_label(reserved):
+        taken = self._taken(reserved)
+        if not self._has_free(taken):
             raise StoreError("every label is in use")
-        taken = set(self._by_label) | set(reserved)
         lo, hi = self.params.label_min, self.params.label_max
         while True:
             label = int(rng.integers(lo, hi + 1))
             if label not in taken:
                 return label
+
+    def _taken(self, reserved: Iterable[int]) -> set[int]:
+        return set(self._by_label) | set(reserved)
+
+    def _has_free(self, taken: set[int]) -> bool:
+        lo, hi = self.params.label_min, self.params.label_max
+        return len(taken) <= hi - lo or not taken.issuperset(range(lo, hi + 1))
 
     # ---- changes ---------------------------------------------------------------
     def make(
