@@ -103,6 +103,90 @@ def placements(
     return Placement(poses, goal)
 
 
+def _run_iteration(
+    world: World,
+    agents: dict[int, RobotAgent],
+    place: Placement,
+    iteration: int,
+    steps_limit: int,
+    give_up: float,
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Place the team and the goal, run until every robot found the goal or gave up;
+    returns the robots' rows and the iteration's row."""
+    ids = sorted(agents)
+    rate = world.config.control_rate
+    for robot_id in world.active_ids:
+        world.remove_robot(robot_id)
+    # messages of the last iteration (a finder's goal broadcast above all) must not
+    # reach robots that have begun the next one
+    world.radio.clear()
+    for robot_id in ids:
+        world.place_robot(robot_id, place.poses[robot_id])
+        agents[robot_id].hook({"hook": "begin_iteration"})
+    world.place_goal(*place.goal)
+    before = {i: Counter(agents[i].stats) for i in ids}
+    start = world.step_index
+    found_at: dict[int, float] = {}
+    told_at: dict[int, float] = {}
+    while world.active_ids and world.step_index - start < steps_limit:
+        world.step()
+        elapsed = (world.step_index - start) / rate
+        for robot_id in world.active_ids:
+            agent = agents[robot_id]
+            if agent.told_at is not None and robot_id not in told_at:
+                told_at[robot_id] = elapsed
+            if agent.found_goal:
+                found_at[robot_id] = elapsed
+                world.remove_robot(robot_id)
+    duration = (world.step_index - start) / rate
+    world.clear_goal()
+    delta: Counter[str] = Counter()
+    for robot_id in ids:
+        d = Counter(agents[robot_id].stats)
+        d.subtract(before[robot_id])
+        delta.update({k: v for k, v in d.items() if v})
+    robot_rows: list[dict[str, Any]] = []
+    for robot_id in ids:
+        found = robot_id in found_at
+        told = told_at.get(robot_id)
+        if found:
+            told_first = told is not None and told <= found_at[robot_id]
+            learnt = "told_and_reached" if told_first else "found_itself"
+        else:
+            learnt = "told_not_reached" if told is not None else "not_learnt"
+        sx, sy, st = place.poses[robot_id]
+        robot_rows.append(
+            {
+                "iteration": iteration,
+                "robot": robot_id,
+                "time": found_at.get(robot_id, give_up),
+                "found": found,
+                "learnt": learnt,
+                "told_at": told,
+                "start_x": sx,
+                "start_y": sy,
+                "start_theta": st,
+            }
+        )
+    held = [len(agents[i].store) for i in ids]
+    summary = {
+        "iteration": iteration,
+        "duration": duration,
+        "goal_x": place.goal[0],
+        "goal_y": place.goal[1],
+        "groundings_held": sum(held),
+        "groundings_mean": sum(held) / len(held),
+        "made": sum(v for k, v in delta.items() if k.startswith("grounded_")),
+        "meetings": delta.get("grounded_meeting", 0) // 2,
+        "meeting_invitations": delta.get("sent_LABEL_MEETING_START", 0),
+        "demonstrations": delta.get("sent_THIS_IS_LOC", 0),
+        "demonstration_invitations": delta.get("sent_DEMO_LOC", 0),
+        "conflicts": {k[5:]: v for k, v in sorted(delta.items()) if k.startswith("case_")},
+        "stats": dict(sorted(delta.items())),
+    }
+    return robot_rows, summary
+
+
 def run_trial(task: TrialTask, progress: Progress | None = None) -> dict[str, Any]:
     """Run one trial; returns its results as plain data (see the module docstring).
 
@@ -139,78 +223,9 @@ def run_trial(task: TrialTask, progress: Progress | None = None) -> dict[str, An
                 place = placements(
                     layout, cell.team_size, seed, iteration, radius, config.spawn_separation
                 )
-            for robot_id in world.active_ids:
-                world.remove_robot(robot_id)
-            # messages of the last iteration (a finder's goal broadcast above all) must not
-            # reach robots that have begun the next one
-            world.radio.clear()
-            for robot_id in ids:
-                world.place_robot(robot_id, place.poses[robot_id])
-                agents[robot_id].hook({"hook": "begin_iteration"})
-            world.place_goal(*place.goal)
-            before = {i: Counter(agents[i].stats) for i in ids}
-            start = world.step_index
-            found_at: dict[int, float] = {}
-            told_at: dict[int, float] = {}
-            while world.active_ids and world.step_index - start < steps_limit:
-                world.step()
-                elapsed = (world.step_index - start) / config.control_rate
-                for robot_id in world.active_ids:
-                    agent = agents[robot_id]
-                    if agent.told_at is not None and robot_id not in told_at:
-                        told_at[robot_id] = elapsed
-                    if agent.found_goal:
-                        found_at[robot_id] = elapsed
-                        world.remove_robot(robot_id)
-            duration = (world.step_index - start) / config.control_rate
-            world.clear_goal()
-            delta: Counter[str] = Counter()
-            for robot_id in ids:
-                d = Counter(agents[robot_id].stats)
-                d.subtract(before[robot_id])
-                delta.update({k: v for k, v in d.items() if v})
-            for robot_id in ids:
-                found = robot_id in found_at
-                told = told_at.get(robot_id)
-                if found:
-                    told_first = told is not None and told <= found_at[robot_id]
-                    learnt = "told_and_reached" if told_first else "found_itself"
-                else:
-                    learnt = "told_not_reached" if told is not None else "not_learnt"
-                sx, sy, st = place.poses[robot_id]
-                robot_rows.append(
-                    {
-                        "iteration": iteration,
-                        "robot": robot_id,
-                        "time": found_at.get(robot_id, give_up),
-                        "found": found,
-                        "learnt": learnt,
-                        "told_at": told,
-                        "start_x": sx,
-                        "start_y": sy,
-                        "start_theta": st,
-                    }
-                )
-            held = [len(agents[i].store) for i in ids]
-            iteration_rows.append(
-                {
-                    "iteration": iteration,
-                    "duration": duration,
-                    "goal_x": place.goal[0],
-                    "goal_y": place.goal[1],
-                    "groundings_held": sum(held),
-                    "groundings_mean": sum(held) / len(held),
-                    "made": sum(v for k, v in delta.items() if k.startswith("grounded_")),
-                    "meetings": delta.get("grounded_meeting", 0) // 2,
-                    "meeting_invitations": delta.get("sent_LABEL_MEETING_START", 0),
-                    "demonstrations": delta.get("sent_THIS_IS_LOC", 0),
-                    "demonstration_invitations": delta.get("sent_DEMO_LOC", 0),
-                    "conflicts": {
-                        k[5:]: v for k, v in sorted(delta.items()) if k.startswith("case_")
-                    },
-                    "stats": dict(sorted(delta.items())),
-                }
-            )
+            rows, summary = _run_iteration(world, agents, place, iteration, steps_limit, give_up)
+            robot_rows.extend(rows)
+            iteration_rows.append(summary)
             if progress is not None:
                 progress(trial_id, iteration + 1)
 

@@ -232,13 +232,18 @@ def test_nonzero_exit_after_shutdown_is_visible() -> None:
     assert handle.exit_code == 5
 
 
-def test_stderr_flood_never_blocks_and_keeps_only_the_last_lines() -> None:
-    handle = broken("stderr_flood", stderr_lines=25)
+def stderr_after_three_steps(mode: str, stderr_lines: int) -> list[str]:
+    """Step a stderr-writing agent three times, close it cleanly; its stderr tail."""
+    handle = broken(mode, stderr_lines=stderr_lines)
     for i in range(3):
         handle.step(minimal_observation(0.1 * i))
     handle.close()
     assert handle.exit_code == 0
-    err = handle.stderr_tail()
+    return handle.stderr_tail()
+
+
+def test_stderr_flood_never_blocks_and_keeps_only_the_last_lines() -> None:
+    err = stderr_after_three_steps("stderr_flood", 25)
     assert len(err) == 25
     assert err[-1] == "noise 3.4999"
 
@@ -247,12 +252,7 @@ def test_megabytes_of_stderr_are_drained_within_the_answer_timeout() -> None:
     # 8 MiB per step against a 1 s answer timeout: read a byte per system call (as an
     # unbuffered pipe's readline does) the agent blocks on its full stderr pipe for
     # seconds and reads as hung
-    handle = broken("stderr_volume", stderr_lines=3)
-    for i in range(3):
-        handle.step(minimal_observation(0.1 * i))
-    handle.close()
-    assert handle.exit_code == 0
-    err = handle.stderr_tail()
+    err = stderr_after_three_steps("stderr_volume", 3)
     assert err[-1] == "volume 3"
     # a line longer than the 1 MiB limit is kept in pieces, each quoted cut short
     assert err[0].endswith(f"... ({1 << 20} bytes)")

@@ -17,6 +17,8 @@ from typing import Any
 
 import pytest
 
+from conformance import minimal_observation
+
 NODE = shutil.which("node")
 if NODE is None:
     pytest.skip("node is not installed: the JavaScript agent cannot run", allow_module_level=True)
@@ -26,20 +28,6 @@ AGENT = "docs/examples/js/agent.mjs"
 # Fewer schedules than the suite's default (100) keep this test near 20 s on 2 cores
 # while every case is still exercised.
 EXAMPLES = "30"
-
-
-def idle_obs(t: float, **fields: Any) -> dict[str, Any]:
-    obs: dict[str, Any] = {
-        "t": t,
-        "pose": {"x": 0.0, "y": 0.0, "theta": 0.0},
-        "peers": [],
-        "markers": [],
-        "sonar": None,
-        "messages": [],
-        "motion": {"status": "idle"},
-    }
-    obs.update(fields)
-    return obs
 
 
 def exchange(lines: list[str]) -> tuple[list[dict[str, Any]], int]:
@@ -105,7 +93,8 @@ def test_malformed_line_gets_an_error_and_the_agent_carries_on() -> None:
         "body": {},
         "extra": True,
     }
-    step = {"port": "step", "obs": idle_obs(0.5, messages=[bad_message, "{not json either"])}
+    inbox = [bad_message, "{not json either"]
+    step = {"port": "step", "obs": minimal_observation(0.5, messages=inbox)}
     answers, status = exchange([INIT, "this is not json", json.dumps(step), SHUTDOWN])
     assert status == 0
     assert [a["port"] for a in answers] == ["ready", "error", "action"]
@@ -125,7 +114,7 @@ def test_a_meeting_grounds_the_midpoint() -> None:
         "body": {},
     }
     peer = [{"id": 1, "x": 3.0, "y": 0.0}]
-    first = {"port": "step", "obs": idle_obs(1.0, peers=peer, messages=[start])}
+    first = {"port": "step", "obs": minimal_observation(1.0, peers=peer, messages=[start])}
     answers, _ = exchange([INIT, json.dumps(first)])
     proposal = answers[1]["action"]["messages"][0]
     assert answers[1]["action"]["motion"] == {"kind": "stop"}  # LM.R01
@@ -140,7 +129,7 @@ def test_a_meeting_grounds_the_midpoint() -> None:
         "in_reply_to": proposal["msg_id"],
         "body": {"label": label},
     }
-    second = {"port": "step", "obs": idle_obs(1.1, peers=peer, messages=[accept])}
+    second = {"port": "step", "obs": minimal_observation(1.1, peers=peer, messages=[accept])}
     listing = json.dumps({"port": "hook", "hook": "list_groundings"})
     answers, status = exchange([INIT, json.dumps(first), json.dumps(second), listing, SHUTDOWN])
     assert status == 0

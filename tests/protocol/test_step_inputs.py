@@ -7,30 +7,22 @@ from typing import Any
 
 import numpy as np
 
+from conformance import minimal_observation
 from refagent.agent import ProtocolAgent
+from refagent.protocol.messages import (
+    LabelMeetingAccept,
+    LabelMeetingLocName,
+    LabelMeetingStart,
+)
 
-START = {
-    "v": 1,
-    "type": "LABEL_MEETING_START",
-    "sender": 1,
-    "receiver": 2,
-    "conv": "1.1000.1",
-    "msg_id": 1000000,
-    "in_reply_to": None,
-    "body": {},
-}
+START = LabelMeetingStart(
+    sender=1, receiver=2, conv="1.1000.1", msg_id=1000000, in_reply_to=None
+).to_json()
+PEER = [{"id": 1, "x": 3.0, "y": 0.0}]
 
 
 def obs(t: float, messages: list[dict[str, Any]]) -> dict[str, Any]:
-    return {
-        "t": t,
-        "pose": {"x": 0.0, "y": 0.0, "theta": 0.0},
-        "peers": [{"id": 1, "x": 3.0, "y": 0.0}],
-        "markers": [],
-        "sonar": None,
-        "messages": messages,
-        "motion": {"status": "idle"},
-    }
+    return minimal_observation(t, peers=PEER, messages=messages)
 
 
 def proposed() -> tuple[ProtocolAgent, dict[str, Any]]:
@@ -38,13 +30,14 @@ def proposed() -> tuple[ProtocolAgent, dict[str, Any]]:
     agent = ProtocolAgent(2, np.random.default_rng(7), {})
     (proposal,) = agent.step(obs(1.0, [START]))["messages"]
     assert proposal["type"] == "LABEL_MEETING_LOC_NAME"
-    accept = {
-        **START,
-        "type": "LABEL_MEETING_ACCEPT",
-        "msg_id": 1000001,
-        "in_reply_to": proposal["msg_id"],
-        "body": {"label": proposal["body"]["label"]},
-    }
+    accept = LabelMeetingAccept(
+        sender=1,
+        receiver=2,
+        conv=START["conv"],
+        msg_id=1000001,
+        in_reply_to=proposal["msg_id"],
+        label=proposal["body"]["label"],
+    ).to_json()
     return agent, accept
 
 
@@ -82,13 +75,14 @@ def test_a_counter_proposal_with_no_label_left_gives_the_meeting_up() -> None:
     (proposal,) = agent.step(obs(1.0, [START]))["messages"]
     mine = proposal["body"]["label"]
     agent.hook({"hook": "create_grounding", "x": 10.0, "y": 0.0, "label": 1 - mine})
-    counter = {
-        **START,
-        "type": "LABEL_MEETING_LOC_NAME",
-        "msg_id": 1000001,
-        "in_reply_to": proposal["msg_id"],
-        "body": {"label": 1 - mine},
-    }
+    counter = LabelMeetingLocName(
+        sender=1,
+        receiver=2,
+        conv=START["conv"],
+        msg_id=1000001,
+        in_reply_to=proposal["msg_id"],
+        label=1 - mine,
+    ).to_json()
     action = agent.step(obs(1.1, [counter]))
     assert action["messages"] == [] and action["motion"] == {"kind": "resume"}
     assert labels(agent) == [1 - mine]
