@@ -7,12 +7,17 @@ and how the CPU time splits between the agents and the world. The project's targ
 at least 100x real time.
 
 Run ``python -m sim.bench_stack`` (options: ``--robots``, ``--seconds``, ``--layout``,
-``--strategy``, ``--seed``, ``--repeat``).
+``--strategy``, ``--seed``, ``--repeat``). ``--breakdown`` adds one more run under
+cProfile and prints how its CPU time splits over mapping, planning, behaviours, the
+protocol and the world (`sim.cpu_breakdown`), and the functions that take the most.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
+import io
+import pstats
 import time
 from typing import Any
 
@@ -21,9 +26,10 @@ import numpy as np
 from refagent.robot import STRATEGIES, make_robot_agent
 
 from .collector import quiet_collector
+from .cpu_breakdown import PARTS, breakdown
 from .world import World
 
-__all__ = ["main", "run_stack_bench"]
+__all__ = ["main", "profile_stack", "run_stack_bench"]
 
 TARGET_REAL_TIME_FACTOR = 100.0
 
@@ -77,10 +83,31 @@ def run_stack_bench(
     }
 
 
+def profile_stack(
+    robots: int = 16,
+    seconds: float = 600.0,
+    layout: str = "office_11",
+    strategy: str = "label_at_meeting",
+    seed: int = 1,
+) -> pstats.Stats:
+    """One run of the scenario under cProfile (slower than an unprofiled run)."""
+    if robots < 1 or seconds <= 0:
+        raise ValueError("robots must be at least 1, seconds positive")
+    profiler = cProfile.Profile()
+    _run_once(robots, seconds, layout, strategy, seed, profiler)
+    return pstats.Stats(profiler, stream=io.StringIO())
+
+
 def _run_once(
-    robots: int, seconds: float, layout: str, strategy: str, seed: int
+    robots: int,
+    seconds: float,
+    layout: str,
+    strategy: str,
+    seed: int,
+    profiler: cProfile.Profile | None = None,
 ) -> tuple[float, float, float]:
-    """Wall time, CPU time and the agents' CPU time of one run."""
+    """Wall time, CPU time and the agents' CPU time of one run (profiled over the
+    simulation only, when a profiler is given)."""
     world = World(layout, np.random.default_rng(seed))
     agent_cpu = [0.0]
 
@@ -90,7 +117,10 @@ def _run_once(
     world.add_agents(factory, list(range(1, robots + 1)), {"strategy": strategy})
     wall0, cpu0 = time.perf_counter(), time.process_time()
     with quiet_collector():  # as the experiment runner does (sim.experiment.trial)
-        world.run(seconds)
+        if profiler is None:
+            world.run(seconds)
+        else:
+            profiler.runcall(world.run, seconds)
     return time.perf_counter() - wall0, time.process_time() - cpu0, agent_cpu[0]
 
 
@@ -102,6 +132,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--strategy", default="label_at_meeting", choices=STRATEGIES)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repeat", type=int, default=1, help="runs; the quickest counts")
+    parser.add_argument(
+        "--breakdown",
+        action="store_true",
+        help="add a profiled run and print where its CPU time goes",
+    )
     args = parser.parse_args(argv)
     try:
         r = run_stack_bench(
@@ -123,7 +158,27 @@ def main(argv: list[str] | None = None) -> int:
         f"CPU split: agents {share:.0f} %, world {100.0 - share:.0f} %; the agents alone "
         f"run at {r['seconds'] / max(r['agent_cpu'], 1e-9):.1f}x"
     )
+    if args.breakdown:
+        _print_breakdown(
+            profile_stack(args.robots, args.seconds, args.layout, args.strategy, args.seed)
+        )
     return 0
+
+
+def _print_breakdown(stats: pstats.Stats, top: int = 12) -> None:
+    """The parts' shares, then the functions with the most own time."""
+    seconds = breakdown(stats)
+    total = sum(seconds.values())
+    print(f"profiled run: {total:.1f} s CPU under cProfile (numpy counts for its caller)")
+    for part in [name for name, _ in PARTS] + ["other"]:
+        if part in seconds:
+            print(f"  {part:<11} {100.0 * seconds[part] / total:5.1f} %")
+    print(f"the {top} functions with the most own time:")
+    table = stats.stats  # type: ignore[attr-defined]
+    ranked = sorted(table.items(), key=lambda item: -item[1][2])[:top]
+    for (path, line, name), (_, calls, own, _, _) in ranked:
+        where = f"{path.replace(chr(92), '/').rsplit('/', 1)[-1]}:{line}" if line else "~"
+        print(f"  {100.0 * own / total:5.1f} %  {calls:8d} calls  {name} ({where})")
 
 
 if __name__ == "__main__":

@@ -80,13 +80,21 @@ def angle_bin(phi: float) -> int:
     return int((phi % (2.0 * math.pi)) / (2.0 * math.pi) * ANGLE_BINS) % ANGLE_BINS
 
 
-@lru_cache(maxsize=4096)
-def beam_template(
-    angle_bin: int, sub_i: int, sub_j: int, resolution: float, beam_width: float, reach: float
-) -> BeamTemplate:
-    """The candidates of direction bin `angle_bin` with the apex at sub-position
-    (sub_i, sub_j) of its cell, out to `reach` metres from the apex."""
-    phi = (angle_bin + 0.5) * (2.0 * math.pi / ANGLE_BINS)
+@dataclass(frozen=True)
+class _Disk:
+    """Every cell within `reach` of a quantised apex, sorted by distance (stable, so ties
+    keep raster order), with each cell's direction from the apex: the part of a template
+    that does not depend on the direction bin, computed once per apex sub-position."""
+
+    di: IntArray
+    dj: IntArray
+    dist: FloatArray
+    direction: FloatArray
+    slack: FloatArray  # the angular slack of each cell (see `beam_template`)
+
+
+@lru_cache(maxsize=64)
+def _disk(sub_i: int, sub_j: int, resolution: float, reach: float) -> _Disk:
     ax = (sub_i + 0.5) / SUBCELLS  # the quantised apex inside its cell, in cell units
     ay = (sub_j + 0.5) / SUBCELLS
     margin = apex_margin(resolution)
@@ -97,12 +105,26 @@ def beam_template(
     dx = (di + 0.5 - ax) * resolution
     dy = (dj + 0.5 - ay) * resolution
     dist = np.hypot(dx, dy)
-    angle = np.abs((np.arctan2(dy, dx) - phi + math.pi) % (2.0 * math.pi) - math.pi)
+    inside = dist <= reach + margin
+    order = np.argsort(dist[inside], kind="stable")
+    di, dj, dx, dy, dist = (a[inside][order] for a in (di, dj, dx, dy, dist))
     # a cell of the true cone is at most half a bin plus the apex error's angle further
     # off the quantised axis; cells nearer than the apex error may lie in any direction
     slack = math.pi / ANGLE_BINS + np.arcsin(np.minimum(1.0, margin / np.maximum(dist, 1e-12)))
-    keep = (dist <= reach + margin) & (angle <= beam_width / 2.0 + slack)
-    keep[(di == 0) & (dj == 0)] = True  # the apex cell itself, whatever the angle
-    order = np.argsort(dist[keep], kind="stable")
-    sorted_dist = dist[keep][order]
-    return BeamTemplate(di[keep][order], dj[keep][order], sorted_dist, sorted_dist.tolist())
+    return _Disk(di, dj, dist, np.arctan2(dy, dx), slack)
+
+
+@lru_cache(maxsize=4096)
+def beam_template(
+    angle_bin: int, sub_i: int, sub_j: int, resolution: float, beam_width: float, reach: float
+) -> BeamTemplate:
+    """The candidates of direction bin `angle_bin` with the apex at sub-position
+    (sub_i, sub_j) of its cell, out to `reach` metres from the apex: the cells of the
+    apex's disk within the widened cone (the disk is already in distance order)."""
+    disk = _disk(sub_i, sub_j, resolution, reach)
+    phi = (angle_bin + 0.5) * (2.0 * math.pi / ANGLE_BINS)
+    angle = np.abs((disk.direction - phi + math.pi) % (2.0 * math.pi) - math.pi)
+    keep = angle <= beam_width / 2.0 + disk.slack
+    keep |= (disk.di == 0) & (disk.dj == 0)  # the apex cell itself, whatever the angle
+    dist = disk.dist[keep]
+    return BeamTemplate(disk.di[keep], disk.dj[keep], dist, dist.tolist())

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import pytest
 
 from sim.bench import main, run_bench
 from sim.bench_stack import main as stack_main
-from sim.bench_stack import run_stack_bench
+from sim.bench_stack import profile_stack, run_stack_bench
+from sim.cpu_breakdown import breakdown
 
 
 def test_bench_reports_figures() -> None:
@@ -37,3 +40,65 @@ def test_stack_bench_command(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         stack_main(["--repeat", "0"])
     assert "repeat must be at least 1" in capsys.readouterr().err
+
+
+def test_stack_bench_breakdown_prints_every_part(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["--robots", "2", "--seconds", "3", "--layout", "open_8", "--breakdown"]
+    assert stack_main(argv) == 0
+    out = capsys.readouterr().out
+    assert "profiled run" in out and "functions with the most own time" in out
+    for part in ("mapping", "planning", "behaviours", "protocol", "world"):
+        assert f"  {part} " in out
+
+
+def test_profiled_stack_time_is_charged_to_the_parts() -> None:
+    stats = profile_stack(robots=2, seconds=5.0, layout="office_8")
+    seconds = breakdown(stats)
+    own_total = sum(row[2] for row in stats.stats.values())  # type: ignore[attr-defined]
+    # every second of own time lands in exactly one part
+    assert sum(seconds.values()) == pytest.approx(own_total)
+    # the robots map, plan, behave and step a world; numpy called by them is theirs
+    for part in ("mapping", "planning", "behaviours", "world"):
+        assert seconds[part] > 0.0
+    assert seconds.get("other", 0.0) < 0.05 * own_total
+
+
+class _FakeStats:
+    """The one attribute of pstats.Stats that `breakdown` reads."""
+
+    def __init__(self, table: dict[tuple[str, int, str], tuple[Any, ...]]) -> None:
+        self.stats = table
+
+
+def test_breakdown_charges_shared_code_to_its_callers_in_proportion() -> None:
+    grid = ("/x/refagent/brain/grid.py", 1, "fuse")
+    plan = ("/x/refagent/brain/planner.py", 1, "plan")
+    wrapper = ("/x/numpy/_core/fromnumeric.py", 1, "clip")
+    builtin = ("~", 0, "<built-in method numpy.array>")
+    lonely = ("~", 0, "<built-in method time.sleep>")
+    table: dict[tuple[str, int, str], tuple[Any, ...]] = {
+        grid: (1, 1, 2.0, 6.0, {}),
+        plan: (1, 1, 1.0, 3.0, {}),
+        # the wrapper's 3 s: 2 s from the map, 1 s from the planner
+        wrapper: (2, 2, 3.0, 4.0, {grid: (1, 1, 2.0, 3.0), plan: (1, 1, 1.0, 1.0)}),
+        # called only through the wrapper, so it splits as the wrapper does
+        builtin: (1, 1, 1.5, 1.5, {wrapper: (1, 1, 1.5, 1.5)}),
+        lonely: (1, 1, 0.5, 0.5, {}),
+    }
+    seconds = breakdown(_FakeStats(table))  # type: ignore[arg-type]
+    assert seconds["mapping"] == pytest.approx(2.0 + 2.0 + 1.0)
+    assert seconds["planning"] == pytest.approx(1.0 + 1.0 + 0.5)
+    assert seconds["other"] == pytest.approx(0.5)
+
+
+def test_breakdown_ends_on_a_cycle_of_calls() -> None:
+    a = ("/usr/lib/python3/copy.py", 1, "deepcopy")
+    b = ("/usr/lib/python3/copy.py", 2, "_reconstruct")
+    top = ("/x/sim/world.py", 1, "step")
+    table: dict[tuple[str, int, str], tuple[Any, ...]] = {
+        top: (1, 1, 1.0, 4.0, {}),
+        a: (2, 1, 1.0, 3.0, {top: (1, 1, 0.5, 3.0), b: (1, 1, 0.5, 1.0)}),
+        b: (1, 1, 2.0, 2.5, {a: (1, 1, 2.0, 2.5)}),
+    }
+    seconds = breakdown(_FakeStats(table))  # type: ignore[arg-type]
+    assert seconds == {"world": pytest.approx(4.0)}
