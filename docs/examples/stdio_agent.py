@@ -130,14 +130,14 @@ class Agent:
 
     def reply(self, to: dict[str, Any], kind: str, body: dict[str, Any]) -> dict[str, Any]:
         assert self.next_msg_id is not None
-        self.next_msg_id += 1
+        msg_id, self.next_msg_id = self.next_msg_id, self.next_msg_id + 1
         return {
             "v": 1,
             "type": kind,
             "sender": self.id,
             "receiver": to["sender"],
             "conv": to["conv"],
-            "msg_id": self.next_msg_id,
+            "msg_id": msg_id,
             "in_reply_to": to["msg_id"],
             "body": body,
         }
