@@ -50,6 +50,7 @@ from conformance.runner import (
     CaseResult,
     ConformanceFailure,
     SuiteResult,
+    agreed_protocol,
     check_agent,
     read_known_failing,
     run_suite,
@@ -116,6 +117,7 @@ __all__ = [
     "Violation",
     "ViolationFound",
     "WorldGrounding",
+    "agreed_protocol",
     "cached_port_problems",
     "chaos_machine",
     "check_agent",
@@ -139,5 +141,4 @@ __all__ = [
     "to_index",
     "to_junit",
     "to_markdown",
-    "write_reports",
-]
+    "write_reports",]

@@ -33,6 +33,7 @@ from conformance.runner import (
     DEFAULT_CONVERGENCE_EXAMPLES,
     DEFAULT_EXAMPLES,
     DEFAULT_STEPS,
+    agreed_protocol,
     read_known_failing,
     run_suite,
 )
@@ -114,6 +115,7 @@ def _suite_kwargs(args: argparse.Namespace) -> dict[str, object]:
     params = json.loads(args.params)
     if not isinstance(params, dict):
         raise ValueError("--params must be a JSON object")
+    agreed_protocol(params, None)  # an unknown protocol parameter is a bad option
     if not 2 <= args.max_agents <= 8:
         raise ValueError("--max-agents must be within 2..8")
     return {

@@ -79,6 +79,11 @@ def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
+# with more free labels than this in the checker's last listing, an agent surely has a
+# fresh one: no more groundings than this appear between two listings
+FRESH_LABEL_MARGIN = 8
+
+
 class Checker:
     """Steps a world's agents and checks every step (see the module docstring).
 
@@ -219,11 +224,19 @@ class Checker:
     ) -> WorldGrounding | None:
         """The create_grounding hook at world point (x, y); checks KB-7 on the insertion.
 
-        Refuses (returns None) a label the agent already holds: the hook would fail.
+        Refuses (returns None) a label the agent already holds, and a new place when the
+        agent may have no fresh label left (KB-3): the hook would fail, and a harness
+        that caused that would report the agent as crashed.
         """
         if not self.world.alive(agent):
             return None
         if label is not None and any(int(g["label"]) == label for g in self.kb[agent]):
+            return None
+        if (
+            label is None
+            and self._may_lack_fresh_label(agent)
+            and not self._grounded_at(agent, x, y)
+        ):
             return None
         before = kb_from_listing(self.kb[agent])
         self.disturb(agent)
@@ -235,6 +248,35 @@ class Checker:
         after = kb_from_listing(self.refresh(agent))
         self._check_flood(agent, before, after)
         return made
+
+    def _may_lack_fresh_label(self, agent: int) -> bool:
+        """Whether every label of label_min..label_max is held by the agent or may be
+        reserved by a meeting it holds (a label it proposed, LM-5). The listing the
+        checker keeps may miss the latest groundings, so it is read afresh when few
+        labels seem left."""
+        low, high = int(self.params["label_min"]), int(self.params["label_max"])
+
+        def taken() -> int:
+            labels = {int(g["label"]) for g in self.kb[agent]}
+            for hypothesis in self.monitors[agent].hyps:
+                if hypothesis.conv is not None:
+                    labels.update(hypothesis.conv.proposed)
+            return sum(1 for label in labels if low <= label <= high)
+
+        size = high - low + 1
+        if size - taken() > FRESH_LABEL_MARGIN:
+            return False
+        self.refresh(agent)
+        return taken() >= size
+
+    def _grounded_at(self, agent: int, x: float, y: float) -> bool:
+        """Whether the agent holds a grounding at world point (x, y) by the same-place
+        rule (KB-5), so that a grounding there needs no fresh label (KB-6)."""
+        ax, ay = self.world.to_agent(agent, x, y)
+        epsilon = float(self.params["epsilon"])
+        return any(
+            math.hypot(float(g["x"]) - ax, float(g["y"]) - ay) <= epsilon for g in self.kb[agent]
+        )
 
     def initiate(self, agent: int, protocol: str, peer: int) -> bool:
         if not self.world.alive(agent):

@@ -47,6 +47,7 @@ __all__ = [
     "CaseResult",
     "ConformanceFailure",
     "SuiteResult",
+    "agreed_protocol",
     "check_agent",
     "read_known_failing",
     "run_suite",
@@ -226,11 +227,16 @@ def run_suite(
     tolerance: float = 0.05,
     grace: float = 0.5,
 ) -> SuiteResult:
-    """Run the selected cases (IDs or wildcards; all by default) against `factory`."""
+    """Run the selected cases (IDs or wildcards; all by default) against `factory`.
+
+    The checks use the protocol parameters the agents run with: `parameters.yaml` with
+    the overrides of `agent_params["protocol"]` (PORT-10) and of `protocol_overrides`,
+    which are also handed to the agents in that key. Raises ``ValueError`` for an
+    unknown parameter name or a ``protocol`` key that is not an object."""
     t0 = time.perf_counter()
     selected = select_cases(list(cases) if cases is not None else None)
     known = set(known_failing)
-    protocol = spec_parameters(protocol_overrides)
+    agent_params, protocol = agreed_protocol(agent_params, protocol_overrides)
     failures: dict[str, CaseFailure] = {}
     sink = Sink()
     adapter_error: str | None = None
@@ -315,6 +321,22 @@ def run_suite(
             "agent_params": dict(agent_params or {}),
         },
     )
+
+
+def agreed_protocol(
+    agent_params: Mapping[str, Any] | None, overrides: Mapping[str, Any] | None
+) -> tuple[dict[str, Any], dict[str, float]]:
+    """The agents' parameter object and the checker's protocol parameters, built from
+    the same overrides, so that no agent is judged by numbers it was not given."""
+    params = dict(agent_params or {})
+    given = params.get("protocol", {})
+    if not isinstance(given, Mapping):
+        raise ValueError(f"the parameter object's 'protocol' must be an object, got {given!r}")
+    merged = {**given, **(overrides or {})}
+    protocol = spec_parameters(merged)  # refuses unknown names
+    if merged:
+        params["protocol"] = merged
+    return params, protocol
 
 
 def check_agent(

@@ -139,6 +139,7 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
     """The scheduler's state machine class for `config` (see the module docstring)."""
 
     agent_index = st.integers(0, 7)
+    low, high = _label_range(config)
 
     class ChaosWorld(RuleBasedStateMachine):
         def __init__(self) -> None:
@@ -353,7 +354,7 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
             dx=st.floats(-3.0, 3.0),
             dy=st.floats(-3.0, 3.0),
             refcount=st.integers(1, 3),
-            label=st.none() | st.integers(0, 10000),
+            label=st.none() | st.integers(low, high),
         )
         def ground(self, i: int, dx: float, dy: float, refcount: int, label: int | None) -> None:
             a = self.agent(i)
@@ -505,12 +506,23 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
     return ChaosWorld
 
 
+def _label_range(config: RunConfig) -> tuple[int, int]:
+    """The labels the agents may hold (label_min..label_max of the run's parameters)."""
+    return int(config.protocol["label_min"]), int(config.protocol["label_max"])
+
+
 def convergence_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None]:
     """The body of the CV-1 scenario, for `hypothesis.given(st.data())`."""
 
+    low, high = _label_range(config)
+    size = high - low + 1
+
     def converge(data: st.DataObject) -> None:
-        n = data.draw(st.integers(2, config.max_agents), label="agents")
-        k = data.draw(st.integers(1, 3), label="places")
+        # every agent holds its own label at every place: the label range bounds both
+        n = data.draw(st.integers(2, max(2, min(config.max_agents, size))), label="agents")
+        k = data.draw(st.integers(1, max(1, min(3, size // n))), label="places")
+        if n * k > size:
+            return  # a range of one label: no population to converge (CV-1 stays untried)
         seed = data.draw(st.integers(0, 2**31 - 1), label="seed")
         counts = data.draw(
             st.lists(st.integers(1, 4), min_size=n * k, max_size=n * k), label="refcounts"
@@ -526,7 +538,7 @@ def convergence_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject],
             ids = world.agent_ids
             hub = ids[hub_index]
             places = [(14.0 * j, 0.0) for j in range(k)]
-            labels = [int(v) for v in rng.choice(10001, size=n * k, replace=False)]
+            labels = [low + int(v) for v in rng.choice(size, size=n * k, replace=False)]
             for ai, a in enumerate(ids):
                 for j, p in enumerate(places):
                     checker.create_grounding(

@@ -89,3 +89,5 @@ def test_bad_selections_are_usage_errors() -> None:
     assert main(["run", "--factory", REF, "--cases", "NOPE-*"]) == 4
     assert main(["run", "--factory", "no.such.module:x", "--examples", "1"]) == 4
     assert main(["run", "--factory", REF, "--params", "[1]"]) == 4
+    assert main(["run", "--factory", REF, "--params", '{"protocol": {"nope": 1}}']) == 4
+    assert main(["run", "--factory", REF, "--params", '{"protocol": [1]}']) == 4

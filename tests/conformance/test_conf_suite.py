@@ -9,6 +9,7 @@ import pytest
 from conformance import (
     ConformanceFailure,
     PooledSubprocessFactory,
+    agreed_protocol,
     check_agent,
     load_factory,
     run_suite,
@@ -36,6 +37,32 @@ def test_the_reference_agent_passes_the_goal_reference_cases_with_symbolic_refer
         convergence_examples=0,
     )
     assert result.verdicts()["GR-3.symbolic"] == "pass"
+
+
+def test_the_checks_use_the_protocol_parameters_the_agents_are_given() -> None:
+    # A range of three labels runs out in most schedules. The checker must know it: it
+    # draws the labels it asks for from that range and does not ask an agent with no
+    # fresh label for a new grounding (the hook would fail and read as a crash), and its
+    # monitors judge the agents by the same parameters.
+    result = check_agent(
+        load_factory(REF),
+        agent_params={"protocol": {"label_min": 1, "label_max": 3}},
+        examples=40,
+        convergence_examples=2,
+    )
+    assert result.adapter_error is None
+    assert set(result.verdicts().values()) <= {"pass", "n/a"}
+    assert result.settings["agent_params"] == {"protocol": {"label_min": 1, "label_max": 3}}
+
+
+def test_protocol_overrides_reach_the_agents_as_well() -> None:
+    params, protocol = agreed_protocol({"reference": "symbolic"}, {"cooldown": 4.0})
+    assert params == {"reference": "symbolic", "protocol": {"cooldown": 4.0}}
+    assert protocol["cooldown"] == 4.0 and protocol["epsilon"] == 0.5
+    with pytest.raises(ValueError, match="unknown protocol parameter 'nope'"):
+        agreed_protocol({"protocol": {"nope": 1}}, None)
+    with pytest.raises(ValueError, match="must be an object"):
+        agreed_protocol({"protocol": 3}, None)
 
 
 def test_the_reference_agent_passes_over_stdio() -> None:
