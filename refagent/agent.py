@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from .hooks import answer_hook
+from .observation import check_observation
 from .opening import OpeningPolicy
 from .protocol import GroundingStore, ProtocolCore, ProtocolParams
 
@@ -76,7 +77,9 @@ class ProtocolAgent:
 
     # ---- the port ------------------------------------------------------------
     def step(self, obs: Mapping[str, Any]) -> dict[str, Any]:
-        """One control step (PORT-2)."""
+        """One control step (PORT-2). Raises `ObservationError` for an observation it
+        refuses (PORT-13), having changed nothing."""
+        check_observation(obs, self.core.now)
         now = float(obs["t"])
         pose = obs["pose"]
         peers = {int(p["id"]): (float(p["x"]), float(p["y"])) for p in obs["peers"]}

@@ -26,6 +26,11 @@ def _answer(out: IO[str], frame: Mapping[str, Any]) -> None:
     out.flush()
 
 
+def _no_constant(name: str) -> Any:
+    """Python's json module reads NaN and Infinity, which JSON does not have (PORT-13)."""
+    raise ValueError(f"{name} is not a JSON number")
+
+
 def serve(inp: IO[str], out: IO[str], err: IO[str]) -> int:
     """Serve one agent session; returns the process exit status."""
     agent: ProtocolAgent | None = None
@@ -33,7 +38,7 @@ def serve(inp: IO[str], out: IO[str], err: IO[str]) -> int:
         if not line.strip():
             continue
         try:
-            frame = json.loads(line)
+            frame = json.loads(line, parse_constant=_no_constant)
             if not isinstance(frame, dict):
                 raise ValueError("a frame must be a JSON object")
             kind = frame.get("port")

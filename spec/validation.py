@@ -10,6 +10,7 @@ full validator for the error to report; `check_message` does exactly that.
 
 from __future__ import annotations
 
+import math
 from functools import cache
 from typing import Any
 
@@ -18,7 +19,7 @@ from jsonschema.exceptions import best_match
 
 from . import message_schema
 
-__all__ = ["check_message", "message_validator", "typed_validators"]
+__all__ = ["check_message", "message_validator", "non_finite_path", "typed_validators"]
 
 
 @cache
@@ -110,8 +111,32 @@ def _decided_by_type(condition: dict[str, Any]) -> bool:
     )
 
 
+def non_finite_path(value: Any) -> list[str | int] | None:
+    """The path to the first NaN or infinite number inside ``value`` (nested objects
+    and arrays), or None. JSON has no such numbers, but Python's decoder reads the
+    spellings NaN and Infinity and an in-process host can hand them over, and a schema
+    cannot reject them: NaN passes every ``minimum`` and ``maximum`` (MSG-1)."""
+    if isinstance(value, float):
+        return None if math.isfinite(value) else []
+    if isinstance(value, dict):
+        items: Any = value.items()
+    elif isinstance(value, list | tuple):
+        items = enumerate(value)
+    else:
+        return None
+    for key, item in items:
+        inner = non_finite_path(item)
+        if inner is not None:
+            return [key, *inner]
+    return None
+
+
 def check_message(message: Any) -> ValidationError | None:
-    """The most relevant schema error of ``message``, or None when it is valid."""
+    """The most relevant schema error of ``message``, or None when it is valid. A NaN
+    or infinite number anywhere in it is an error too (MSG-1)."""
+    bad = non_finite_path(message)
+    if bad is not None:
+        return ValidationError("is not a finite number (MSG-1)", path=bad)
     kind = message.get("type") if isinstance(message, dict) else None
     fast = typed_validators().get(kind) if isinstance(kind, str) else None
     if fast is not None and fast.is_valid(message):

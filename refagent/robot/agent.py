@@ -29,6 +29,7 @@ import numpy as np
 
 from refagent.brain import CellState, OccupancyGrid, Planner
 from refagent.hooks import answer_hook
+from refagent.observation import check_observation
 from refagent.opening import OpeningPolicy
 from refagent.protocol import (
     GoalHeard,
@@ -115,6 +116,9 @@ class RobotAgent:
 
     # ---- the port ------------------------------------------------------------
     def step(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        """One control step (PORT-2). Raises `ObservationError` for an observation it
+        refuses (PORT-13), having changed nothing."""
+        check_observation(obs, self.core.now)
         now = float(obs["t"])
         pose = obs["pose"]
         self._pose = (float(pose["x"]), float(pose["y"]), float(pose["theta"]))

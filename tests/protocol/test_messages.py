@@ -121,3 +121,22 @@ def test_integral_floats_become_ints() -> None:
     parsed = parse_message({**GOOD, "msg_id": 5.0, "body": {"label": 7.0, "refcount": 2}})
     assert isinstance(parsed, m.ThisIsLoc)
     assert type(parsed.msg_id) is int and type(parsed.label) is int
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), float("-inf")])
+def test_a_number_that_is_not_finite_makes_a_message_invalid(value: float) -> None:
+    # NaN passes every minimum and maximum of the schema, so a symbolic reference with
+    # a = NaN validated and put the goal nowhere (MSG-1)
+    goal = m.Goal(
+        sender=1,
+        receiver="*",
+        conv="g",
+        msg_id=1,
+        in_reply_to=None,
+        ref=m.SymbolicRef(3, 4, 0.5, 1.0),
+    ).to_json()
+    goal["body"]["ref"]["a"] = value
+    for raw in (goal, json.dumps(goal)):  # Python's json writes and reads NaN, Infinity
+        with pytest.raises(MessageError, match="not a finite number") as info:
+            parse_message(raw)
+        assert info.value.field == "body.ref.a"
