@@ -20,13 +20,14 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["ObservationError", "check_observation"]
+__all__ = ["ObservationError", "check_observation", "looks_valid"]
 
 _KEYS = frozenset(("t", "pose", "peers", "markers", "sonar", "messages", "motion"))
 _POSE_KEYS = frozenset(("x", "y", "theta"))
 _PEER_KEYS = frozenset(("id", "x", "y"))
 _MARKER_KEYS = frozenset(("id", "kind", "x", "y"))
 _SONAR_KEYS = frozenset(("angles", "ranges", "max_range", "offset"))
+_MOTION_KEYS = frozenset(("status",))
 _MARKER_KINDS = frozenset(("feature", "goal"))
 _STATUSES = frozenset(("idle", "moving", "arrived", "blocked"))
 _ID_MAX = 2**31 - 1
@@ -39,6 +40,88 @@ class ObservationError(ValueError):
 def check_observation(obs: Any, last_t: float | None = None) -> None:
     """Raise `ObservationError` unless `obs` is a valid observation (PORT-13) for an
     agent whose previous step was at host time `last_t` (None before its first)."""
+    if not looks_valid(obs, last_t):
+        _explain(obs, last_t)
+
+
+def _finite(v: Any) -> bool:
+    """A float that is neither NaN nor infinite (for those, v - v is NaN)."""
+    return type(v) is float and v - v == 0.0
+
+
+def looks_valid(obs: Any, last_t: float | None = None) -> bool:
+    """A quick test that accepts only valid observations, and all the usual ones.
+
+    It runs at every step of every robot, so it asks for exact types (a float where the
+    port has a number, a dict where it has an object) and builds no message. What it
+    does not accept is handed to `_explain`, which accepts every valid observation
+    (integers for numbers included) and names the first fault of the rest. Only its
+    soundness matters for correctness: True must mean valid (a test holds it to that).
+    """
+    if type(obs) is not dict or obs.keys() != _KEYS:
+        return False
+    t = obs["t"]
+    if not (_finite(t) and t >= 0.0 and (last_t is None or t >= last_t)):
+        return False
+    pose = obs["pose"]
+    if type(pose) is not dict or pose.keys() != _POSE_KEYS:
+        return False
+    if not (_finite(pose["x"]) and _finite(pose["y"]) and _finite(pose["theta"])):
+        return False
+    peers = obs["peers"]
+    if type(peers) is not list:
+        return False
+    for p in peers:
+        if type(p) is not dict or p.keys() != _PEER_KEYS:
+            return False
+        pid = p["id"]
+        if not (type(pid) is int and 0 <= pid <= _ID_MAX and _finite(p["x"]) and _finite(p["y"])):
+            return False
+    markers = obs["markers"]
+    if type(markers) is not list:
+        return False
+    for m in markers:
+        if type(m) is not dict or m.keys() != _MARKER_KEYS:
+            return False
+        mid, kind = m["id"], m["kind"]
+        if not (type(mid) is int and mid >= 0 and type(kind) is str and kind in _MARKER_KINDS):
+            return False
+        if not (_finite(m["x"]) and _finite(m["y"])):
+            return False
+    sonar = obs["sonar"]
+    if sonar is not None and not _sonar_looks_valid(sonar):
+        return False
+    messages = obs["messages"]
+    if type(messages) is not list:
+        return False
+    for item in messages:
+        if type(item) is not dict and type(item) is not str:
+            return False
+    motion = obs["motion"]
+    if type(motion) is not dict or motion.keys() != _MOTION_KEYS:
+        return False
+    status = motion["status"]
+    return type(status) is str and status in _STATUSES
+
+
+def _sonar_looks_valid(sonar: Any) -> bool:
+    if type(sonar) is not dict or sonar.keys() != _SONAR_KEYS:
+        return False
+    angles, ranges = sonar["angles"], sonar["ranges"]
+    if type(angles) is not list or type(ranges) is not list or len(angles) != len(ranges):
+        return False
+    for a in angles:
+        if not _finite(a):
+            return False
+    for r in ranges:
+        if r is not None and not (_finite(r) and r >= 0.0):
+            return False
+    max_range, offset = sonar["max_range"], sonar["offset"]
+    return _finite(max_range) and max_range > 0.0 and _finite(offset) and offset >= 0.0
+
+
+def _explain(obs: Any, last_t: float | None) -> None:
+    """The full check, naming the first fault it finds; returns for a valid `obs`."""
     fields = _object(obs, "observation", _KEYS)
     t = _number(fields["t"], "t")
     if t < 0:
@@ -69,7 +152,7 @@ def check_observation(obs: Any, last_t: float | None = None) -> None:
             raise ObservationError(
                 f"messages[{k}] must be an object or a string, got {type(item).__name__}"
             )
-    motion = _object(fields["motion"], "motion", frozenset(("status",)))
+    motion = _object(fields["motion"], "motion", _MOTION_KEYS)
     if not isinstance(motion["status"], str) or motion["status"] not in _STATUSES:
         raise ObservationError(
             f"motion.status must be one of {sorted(_STATUSES)}, got {motion['status']!r}"

@@ -16,11 +16,13 @@ import groundspec
 import jsonschema
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from referencing import Registry, Resource
 
 from conformance import minimal_observation
 from refagent.agent import make_protocol_agent
-from refagent.observation import ObservationError, check_observation
+from refagent.observation import ObservationError, _explain, check_observation, looks_valid
 from refagent.robot import make_robot_agent
 
 REGISTRY = Registry().with_resources(
@@ -118,6 +120,56 @@ def test_a_bad_observation_is_refused_with_a_message_naming_the_field(
     with pytest.raises(ObservationError, match=re.escape(words)):
         check_observation(obs)
     assert SCHEMA.is_valid(obs) is not schema_rejects
+    assert not looks_valid(obs)
+
+
+def test_integers_for_numbers_take_the_slow_path_and_pass() -> None:
+    obs = full_observation()
+    obs["t"], obs["pose"]["x"], obs["sonar"]["max_range"] = 2, 0, 5
+    assert SCHEMA.is_valid(obs) and not looks_valid(obs)
+    check_observation(obs)
+
+
+# values a host might put anywhere: valid and invalid numbers, other JSON types
+ODD_VALUES = st.sampled_from(
+    [0, 1, -1, 0.5, -0.5, 2**40, math.nan, math.inf, True, None, "1", [], {}, [1.0], (1.0,)]
+)
+
+
+def _paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    """The path of every value inside `node` (containers included)."""
+    items = node.items() if isinstance(node, dict) else enumerate(node)
+    out = []
+    for key, value in items:
+        out.append((*prefix, key))
+        if isinstance(value, dict | list):
+            out.extend(_paths(value, (*prefix, key)))
+    return out
+
+
+PATHS = _paths(full_observation())
+
+
+@st.composite
+def mutated(draw: st.DrawFn) -> dict[str, Any]:
+    """A full observation with one to three values replaced by odd ones."""
+    obs = full_observation()
+    for path in draw(st.lists(st.sampled_from(PATHS), min_size=1, max_size=3)):
+        node: Any = obs
+        try:
+            for key in path[:-1]:
+                node = node[key]
+            node[path[-1]] = draw(ODD_VALUES)
+        except (KeyError, IndexError, TypeError):
+            pass  # an earlier replacement removed this path
+    return obs
+
+
+@settings(max_examples=500, deadline=None)
+@given(mutated())
+def test_the_quick_test_accepts_only_what_the_full_check_accepts(obs: dict[str, Any]) -> None:
+    if looks_valid(obs):
+        _explain(obs, None)  # raises when the quick test was wrong
 
 
 def test_time_going_back_is_refused() -> None:

@@ -11,6 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from sim_testkit import message, observation_validator
 
+from refagent.observation import looks_valid
+
 from sim import (
     AgentError,
     FiducialConfig,
@@ -46,6 +48,8 @@ def test_observations_follow_the_port_schema() -> None:
         for k, obs in enumerate(agent.observations):
             errors = list(validator.iter_errors(obs))
             assert not errors, errors[0].message
+            # and they take the agents' quick check of PORT-13, not its slow path
+            assert looks_valid(obs, obs["t"])
             assert obs["t"] == pytest.approx(k * 0.1)
         assert any(obs["messages"] for obs in agent.observations)
 
