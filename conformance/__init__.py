@@ -19,6 +19,7 @@ from conformance.adapters import (
     PortAgent,
     in_process,
     load_factory,
+    parse_json,
 )
 from conformance.cases import CASES, Case, clause_anchor, select_cases
 from conformance.checks import Checker, Violation
@@ -55,7 +56,13 @@ from conformance.runner import (
     read_known_failing,
     run_suite,
 )
-from conformance.scheduler import RunConfig, ViolationFound, chaos_machine, convergence_test
+from conformance.scheduler import (
+    AdapterAbort,
+    RunConfig,
+    ViolationFound,
+    chaos_machine,
+    convergence_test,
+)
 from conformance.schemas import (
     cached_port_problems,
     frame_problems,
@@ -79,6 +86,7 @@ __all__ = [
     "EXIT_OK",
     "EXIT_USAGE",
     "EXIT_VIOLATION",
+    "AdapterAbort",
     "AdapterError",
     "AgentCrashed",
     "AgentErrorFrame",
@@ -131,6 +139,7 @@ __all__ = [
     "load_machines",
     "message_problems",
     "minimal_observation",
+    "parse_json",
     "port_problems",
     "read_known_failing",
     "run_suite",

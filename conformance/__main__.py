@@ -13,22 +13,30 @@ Commands:
   was caught on its listed cases (`--stdio` runs each over NDJSON).
 
 Exit codes (`conformance.exit_codes`): 0 all passed, 1 violation, 2 inconclusive,
-3 adapter error, 4 bad command line.
+3 adapter error (also an agent that cannot be started, or a factory module that fails
+while it is imported), 4 bad command line (also an agent command that does not parse,
+or a factory that does not exist). Stopped by SIGTERM, the command stops every agent
+it started and exits with 143 (128 + the signal number); Ctrl-C stops it as usual,
+also stopping every agent.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import shlex
+import signal
 import sys
+import threading
 import time
-from collections.abc import Sequence
-from typing import NoReturn
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any, NoReturn
 
-from conformance.adapters import HandleFactory, in_process, load_factory
+from conformance.adapters import AgentHandle, HandleFactory, in_process, load_factory
 from conformance.cases import CASES, clause_anchor, select_cases
-from conformance.exit_codes import EXIT_ADAPTER_ERROR, EXIT_OK, EXIT_USAGE, EXIT_VIOLATION
+from conformance.errors import AdapterError
+from conformance.exit_codes import EXIT_OK, EXIT_USAGE, EXIT_VIOLATION
 from conformance.runner import (
     DEFAULT_CONVERGENCE_EXAMPLES,
     DEFAULT_EXAMPLES,
@@ -129,14 +137,35 @@ def _suite_kwargs(args: argparse.Namespace) -> dict[str, object]:
     }
 
 
-def _in_process(spec: str) -> HandleFactory | None:
-    """The in-process factory named ``module:function``, or None (reported) when it
-    cannot be loaded."""
+def _in_process(spec: str, timeout: float | None) -> HandleFactory | None:
+    """The in-process factory named ``module:function``, or None (reported) when no
+    such factory exists. A module that fails while it is imported gives a factory that
+    fails the same way, so that the run reports the broken agent like any other."""
     try:
-        return in_process(load_factory(spec), name=spec)
+        return in_process(load_factory(spec), name=spec, timeout=timeout)
     except (ImportError, ValueError) as exc:
         print(f"cannot load the factory: {exc}", file=sys.stderr)
         return None
+    except AdapterError as exc:
+        return _failing(exc)
+
+
+def _failing(error: AdapterError) -> HandleFactory:
+    """A factory whose every agent fails to start with `error`."""
+
+    def make(agent_id: int, seed: int, params: Mapping[str, Any]) -> AgentHandle:
+        raise error
+
+    return make
+
+
+def _agent_command(command: str) -> str | None:
+    """None when the agent command splits into a program and its arguments, else why not."""
+    try:
+        argv = shlex.split(command)
+    except ValueError as exc:  # an unbalanced quote, say
+        return f"the agent command {command!r} does not parse: {exc}"
+    return None if argv else "the agent command is empty"
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -147,24 +176,27 @@ def _run(args: argparse.Namespace) -> int:
         patterns = [p for arg in args.cases or [] for p in arg.split(",")]
         cases = select_cases(patterns)
         known = read_known_failing(args.known_failing) if args.known_failing else []
+        wrong = _agent_command(args.agent) if args.agent is not None else None
+        if wrong:
+            raise ValueError(wrong)
     except (ValueError, OSError) as exc:
         print(f"bad option: {exc}", file=sys.stderr)
         return EXIT_USAGE
     pooled: PooledSubprocessFactory | None = None
     factory: HandleFactory
     if args.factory:
-        loaded = _in_process(args.factory)
+        loaded = _in_process(args.factory, args.timeout)
         if loaded is None:
             return EXIT_USAGE
         factory, who = loaded, args.factory
     else:
+        who = args.agent
         try:
             pooled = PooledSubprocessFactory(args.agent, args.pool, timeout=args.timeout)
-        except (OSError, ValueError) as exc:
-            print(f"cannot start the agent {args.agent!r}: {exc}", file=sys.stderr)
-            return EXIT_ADAPTER_ERROR
-        factory = pooled
-        who = args.agent
+            factory = pooled
+        except OSError as exc:
+            # Not executable, not there: the run still ends with a verdict and reports.
+            factory = _failing(AdapterError(f"cannot start {who!r}: {exc}", agent=who))
     print(f"conformance run of {who}: {len(cases)} cases, seed {args.seed}", flush=True)
     try:
         result = run_suite(factory, name=who, cases=cases, known_failing=known, **kwargs)  # type: ignore[arg-type]
@@ -241,22 +273,73 @@ def _quality(args: argparse.Namespace) -> int:
     return EXIT_VIOLATION if missed else EXIT_OK
 
 
+class _Terminated(BaseException):
+    """SIGTERM, raised where the command is, so that its cleanup runs. A BaseException,
+    as KeyboardInterrupt is: no agent's handler and no hypothesis example catches it."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        super().__init__(f"terminated by signal {signum}")
+
+
+@contextlib.contextmanager
+def _stop_cleanly_on_sigterm() -> Iterator[None]:
+    """Turn SIGTERM (a CI job's timeout, say) into `_Terminated` while the command runs.
+
+    Agents run in sessions of their own, so that closing one reaches what it started;
+    the same makes them outlive a killed harness, out of reach of the kill of its
+    process group. Unwinding instead closes every handle, which kills every agent.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    if signal.getsignal(signal.SIGTERM) != signal.SIG_DFL:
+        yield  # somebody else handles it
+        return
+
+    def stop(signum: int, frame: object) -> None:
+        raise _Terminated(signum)
+
+    signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     args = _parser().parse_args(argv)
+    try:
+        with _stop_cleanly_on_sigterm():
+            return _command(args)
+    except _Terminated as exc:
+        print(f"stopped by signal {exc.signum}; every agent was stopped", file=sys.stderr)
+        return 128 + exc.signum
+
+
+def _command(args: argparse.Namespace) -> int:
     if args.command == "run":
         return _run(args)
     if args.command == "list":
         return _list(args)
     if args.command == "quality":
         return _quality(args)
+    return _smoke(args)
+
+
+def _smoke(args: argparse.Namespace) -> int:
     factory: HandleFactory
     if args.factory:
-        loaded = _in_process(args.factory)
+        loaded = _in_process(args.factory, args.timeout)
         if loaded is None:
             return EXIT_USAGE
         factory, who = loaded, args.factory
     else:
+        wrong = _agent_command(args.agent)
+        if wrong:
+            print(f"bad option: {wrong}", file=sys.stderr)
+            return EXIT_USAGE
         factory = subprocess_factory(
             args.agent,
             timeout=args.timeout,

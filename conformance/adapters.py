@@ -15,16 +15,29 @@ one; `conformance.stdio.subprocess_factory(command)` makes one for an external p
 
 from __future__ import annotations
 
+import copy
 import importlib
 import json
+import math
+import signal
+import sys
+import threading
+import time
 import traceback
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from typing import Any, Protocol, Self
 
 import numpy as np
 
-from conformance.errors import AgentCrashed, AgentSchemaInvalid, AgentWrongFrame
+from conformance.errors import (
+    AgentCrashed,
+    AgentHung,
+    AgentSchemaInvalid,
+    AgentWrongFrame,
+    HandshakeError,
+)
 from conformance.schemas import cached_port_problems, frame_problems, hook_result_problems
 
 __all__ = [
@@ -37,6 +50,7 @@ __all__ = [
     "in_process",
     "json_copy",
     "load_factory",
+    "parse_json",
 ]
 
 
@@ -104,17 +118,126 @@ def check_hook_request(request: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in frame.items() if k != "port"}
 
 
+MAX_DEPTH = 64
+"""Deepest nesting of arrays and objects accepted in a value from an agent. A port
+value nests a handful of levels; a limit far above that keeps a hostile value from
+exhausting the interpreter's recursion limit later (schema checks, reports)."""
+
+_MAX_INT = int(sys.float_info.max)
+
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"the number {text} is out of range (not a finite double)")
+    return value
+
+
+def _bounded(text: str) -> int:
+    value = int(text)
+    if abs(value) > _MAX_INT:
+        raise ValueError(f"the integer {text[:20]}... ({len(text)} digits) is out of range")
+    return value
+
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not valid JSON")
+
+
+def _nesting(value: Any) -> int:
+    """How deep arrays and objects nest in a parsed JSON value (a tree: no cycles)."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, dict | list):
+            if depth > MAX_DEPTH:
+                return depth
+            deepest = max(deepest, depth)
+            children = item.values() if isinstance(item, dict) else item
+            stack.extend((child, depth + 1) for child in children)
+    return deepest
+
+
+def parse_json(text: str | bytes) -> Any:
+    """Parse one JSON value from an agent, as strictly as the wire allows.
+
+    Python's json module accepts more than interoperable JSON, and what it accepts
+    would break the harness later instead of being reported as the agent's fault:
+    `NaN` and `Infinity`, numbers like `1e400` that become infinite, integers too
+    large to become a float, and nesting deep enough to raise RecursionError. Each of
+    those raises ValueError here, naming what is wrong.
+    """
+    try:
+        value = json.loads(
+            text, parse_constant=_reject_constant, parse_float=_finite, parse_int=_bounded
+        )
+    except RecursionError:
+        raise ValueError(f"nested deeper than the {MAX_DEPTH} levels accepted") from None
+    if _nesting(value) > MAX_DEPTH:
+        raise ValueError(f"nested deeper than the {MAX_DEPTH} levels accepted")
+    return value
+
+
 def json_copy(value: Any, what: str) -> Any:
     """A deep copy of a JSON-shaped value through JSON text; ValueError when it is not one.
 
     Copying isolates the harness from an agent that mutates what it returned, and
     rejects values that could not cross the stdio binding (NaN, numpy scalars, tuples
-    are accepted by json and become lists, which is what the wire would do).
+    are accepted by json and become lists, which is what the wire would do), with the
+    limits of `parse_json`.
     """
     try:
-        return json.loads(json.dumps(value, allow_nan=False))
+        return parse_json(json.dumps(value, allow_nan=False))
+    except RecursionError:
+        raise ValueError(f"{what} is nested deeper than {MAX_DEPTH} levels") from None
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{what} is not JSON-shaped: {exc}") from exc
+
+
+class _TimedOut(BaseException):
+    """Raised inside a slow in-process agent by the alarm of `_deadline`.
+
+    A BaseException, so that an agent's own `except Exception` does not swallow it.
+    """
+
+
+@contextmanager
+def _deadline(seconds: float | None) -> Iterator[None]:
+    """Interrupt the block with `_TimedOut` after `seconds` (SIGALRM), where possible.
+
+    An alarm can only be delivered to the main thread, and must not replace an alarm
+    somebody else set (a test runner's timeout, say); elsewhere the block runs
+    unbounded and the caller measures it afterwards instead.
+    """
+    usable = (
+        seconds is not None
+        and seconds > 0
+        and hasattr(signal, "setitimer")
+        and threading.current_thread() is threading.main_thread()
+        and signal.getsignal(signal.SIGALRM) in (signal.SIG_DFL, signal.SIG_IGN, None)
+        and signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+    )
+    if not usable:
+        yield
+        return
+
+    inside = [True]  # the alarm interrupts only the block, never this cleanup
+
+    def ring(signum: int, frame: object) -> None:
+        if inside[0]:
+            raise _TimedOut
+
+    previous = signal.signal(signal.SIGALRM, ring)
+    try:
+        assert seconds is not None
+        signal.setitimer(signal.ITIMER_REAL, seconds)
+        try:
+            yield
+        finally:
+            inside[0] = False
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+    finally:
+        signal.signal(signal.SIGALRM, previous)
 
 
 class InProcessHandle(AgentHandle):
@@ -122,14 +245,20 @@ class InProcessHandle(AgentHandle):
 
     Every action and hook result is validated against the port schema; a value that
     is not JSON-shaped or fails the schema raises `AgentSchemaInvalid`, and an exception
-    raised by the agent raises `AgentCrashed` carrying its formatted traceback. Both
-    close the handle.
+    raised by the agent raises `AgentCrashed` carrying its formatted traceback (also
+    `SystemExit`: an agent calling `sys.exit` must not end the harness). With a
+    `timeout`, a call that takes longer raises `AgentHung`; it is interrupted when the
+    harness runs in the main thread, and otherwise judged when it returns. All of these
+    close the handle. `KeyboardInterrupt` passes through: it stops the run.
     """
 
-    def __init__(self, agent: PortAgent, agent_id: int, name: str = "") -> None:
+    def __init__(
+        self, agent: PortAgent, agent_id: int, name: str = "", *, timeout: float | None = None
+    ) -> None:
         self._agent: PortAgent | None = agent
         self.agent_id = agent_id
         self.name = name or type(agent).__name__
+        self.timeout = timeout
 
     @property
     def closed(self) -> bool:
@@ -142,15 +271,33 @@ class InProcessHandle(AgentHandle):
 
     def _call(self, method: str, arg: dict[str, Any]) -> Any:
         agent = self._live()
+        start = time.monotonic()
         try:
-            return getattr(agent, method)(arg)
-        except Exception as exc:
+            with _deadline(self.timeout):
+                result = getattr(agent, method)(arg)
+        except _TimedOut:
+            self.close()
+            raise AgentHung(
+                f"{method}() did not return within {self.timeout} s",
+                timeout=float(self.timeout or 0.0),
+                agent=self.name,
+            ) from None
+        except (Exception, SystemExit) as exc:
             self.close()
             raise AgentCrashed(
                 f"{method}() raised {type(exc).__name__}: {exc}",
                 traceback=traceback.format_exc(),
                 agent=self.name,
             ) from exc
+        took = time.monotonic() - start
+        if self.timeout is not None and took > self.timeout:
+            self.close()
+            raise AgentHung(
+                f"{method}() took {took:.1f} s, over the {self.timeout} s limit",
+                timeout=self.timeout,
+                agent=self.name,
+            )
+        return result
 
     def _reject(self, detail: str, problems: list[str]) -> AgentSchemaInvalid:
         self.close()
@@ -177,7 +324,9 @@ class InProcessHandle(AgentHandle):
 
     def hook(self, request: dict[str, Any]) -> dict[str, Any]:
         req = check_hook_request(request)
-        raw = self._call("hook", req)
+        # The agent gets its own copy: one that rewrote the request (dropped its "hook"
+        # key, say) would otherwise change how its result is judged below.
+        raw = self._call("hook", json_copy(req, "hook request"))
         try:
             result = json_copy(raw, "the hook result")
         except ValueError as exc:
@@ -195,13 +344,23 @@ class InProcessHandle(AgentHandle):
 def load_factory(spec: str) -> AgentFactory:
     """Import `module:callable` and return the callable, an in-process agent factory.
 
-    Raises ImportError when the module cannot be imported and ValueError when the
-    spec is malformed or names something that is not callable.
+    Raises ImportError when the module does not exist and ValueError when the spec is
+    malformed or names something that is not callable. A module that exists but fails
+    while it is imported (raises, or calls `sys.exit`) is a broken agent, not a wrong
+    name: that raises `AgentCrashed` with the traceback.
     """
     module_name, sep, attr = spec.partition(":")
     if not sep or not module_name or not attr:
         raise ValueError(f"expected 'module:callable', got {spec!r}")
-    module = importlib.import_module(module_name)
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        missing = exc.name or ""
+        if module_name == missing or module_name.startswith(missing + "."):
+            raise  # the named module (or its package) is not there: a wrong name
+        raise _import_crash(module_name, exc) from exc
+    except (Exception, SystemExit) as exc:
+        raise _import_crash(module_name, exc) from exc
     factory = getattr(module, attr, None)
     if not callable(factory):
         raise ValueError(f"{spec!r} is not a callable")
@@ -209,23 +368,46 @@ def load_factory(spec: str) -> AgentFactory:
     return result
 
 
-def in_process(agent_factory: AgentFactory, name: str = "") -> HandleFactory:
+def _import_crash(module_name: str, exc: BaseException) -> AgentCrashed:
+    return AgentCrashed(
+        f"importing {module_name!r} raised {type(exc).__name__}: {exc}",
+        traceback=traceback.format_exc(),
+        agent=module_name,
+    )
+
+
+def in_process(
+    agent_factory: AgentFactory, name: str = "", *, timeout: float | None = None
+) -> HandleFactory:
     """A `HandleFactory` for a Python agent factory `agent_factory(agent_id, rng, params)`.
 
     The agent's generator is `numpy.random.default_rng(seed)` (PORT-10). An exception
-    raised while constructing the agent is reported as `AgentCrashed`.
+    raised while constructing the agent is reported as `AgentCrashed`, and a factory
+    that returns something without `step` and `hook` methods as `HandshakeError`.
+    `timeout` bounds each call of the agent, as `InProcessHandle` says.
     """
 
     def make(agent_id: int, seed: int, params: Mapping[str, Any]) -> AgentHandle:
         label = name or getattr(agent_factory, "__name__", "agent")
         try:
-            agent = agent_factory(agent_id, np.random.default_rng(seed), dict(params))
-        except Exception as exc:
+            # A deep copy: the parameter object is shared by every agent of a run, and
+            # one agent changing its "protocol" overrides would change the next ones'.
+            own = copy.deepcopy(dict(params))
+            agent = agent_factory(agent_id, np.random.default_rng(seed), own)
+        except (Exception, SystemExit) as exc:
             raise AgentCrashed(
                 f"the factory raised {type(exc).__name__}: {exc}",
                 traceback=traceback.format_exc(),
                 agent=label,
             ) from exc
-        return InProcessHandle(agent, agent_id, label)
+        lacking = [m for m in ("step", "hook") if not callable(getattr(agent, m, None))]
+        if lacking:
+            raise HandshakeError(
+                f"the factory returned {type(agent).__name__}, which has no "
+                + " and no ".join(f"{m}()" for m in lacking)
+                + " method",
+                agent=label,
+            )
+        return InProcessHandle(agent, agent_id, label, timeout=timeout)
 
     return make

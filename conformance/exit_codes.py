@@ -17,6 +17,7 @@ EXIT_VIOLATION = 1
 EXIT_INCONCLUSIVE = 2
 """No violation, but at least one case could not reach a verdict (or none ran)."""
 EXIT_ADAPTER_ERROR = 3
-"""The agent could not be driven through the port: it crashed, hung or wrote garbage."""
+"""The agent could not be driven through the port: it could not be started, crashed,
+hung, wrote garbage, or behaved differently on a replay with the same seeds."""
 EXIT_USAGE = 4
 """The command line was wrong (argparse's own 2 would read as inconclusive)."""

@@ -22,7 +22,8 @@ The world owns what a host owns (spec/port.md) and nothing more:
   seed, with no memory of the old one.
 - **Motion** (PORT-8; the harness honours every kind). `goto` moves the agent in a
   straight line to the point, arriving after `distance / speed` or when the scheduler
-  says (`set_arrival`, `arrive_now`), reported `moving` then `arrived`; `follow` keeps
+  says (`set_arrival`, `arrive_now`), reported `moving` then `arrived` (`blocked` for a
+  point farther than 1e9 m from the origin, whose poses would overflow); `follow` keeps
   the follower `follow_distance` behind its peer, facing it, unless the scheduler makes
   it fall behind (`set_lagging`); `face` turns at once and reports `arrived`; `stop`
   gives `idle`; `resume` and `drive` leave the agent where it is unless the scheduler
@@ -55,6 +56,7 @@ __all__ = [
 ]
 
 _SEED_LIMIT = 2**31  # seeds drawn for agents are in 0..2**31-1
+_FARTHEST = 1e9  # metres from the world's origin a goto may lead: far beyond any arena
 
 
 def _wrap(angle: float) -> float:
@@ -647,8 +649,16 @@ class HarnessWorld:
         elif kind == "drive":
             self._set_status(s, "moving")
         elif kind == "goto":
+            target = s.frame.to_world(float(request["x"]), float(request["y"]))
+            if not all(math.isfinite(v) and abs(v) <= _FARTHEST for v in target):
+                # A valid request the world cannot carry out: poses computed on the way
+                # to such a point overflow, and an observation holding an infinite or
+                # NaN pose cannot be sent to any agent. A host reports what it cannot
+                # do as blocked (PORT-8).
+                self._set_status(s, "blocked")
+                return
             s.goto_from = (s.x, s.y)
-            s.goto_to = s.frame.to_world(float(request["x"]), float(request["y"]))
+            s.goto_to = target
             s.goto_t0 = self.t
             dist = math.hypot(s.goto_to[0] - s.x, s.goto_to[1] - s.y)
             s.goto_eta = self.t + dist / self.speed

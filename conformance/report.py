@@ -6,7 +6,8 @@
   case with its verdict, clause, link, how often it was exercised and, for a failure,
   the violations, the replay and the message trace;
 - `junit.xml`: one `<testcase>` per case (a failure element for `fail`/`xpass`, a
-  skipped element for `inconclusive`/`n/a`), one `<testsuite>` for the run;
+  skipped element for `inconclusive`/`n/a`), one `<testsuite>` for the run; characters
+  XML cannot hold (an agent's colour codes, say) are written as `\\x{1b}`;
 - `report.md`: a summary table linking each case to its clause
   (`docs/reference/protocol.md#LM-6`, the anchor being the clause ID) and, for each
   failure, its violations, the replay and the message sequence.
@@ -15,6 +16,7 @@
 from __future__ import annotations
 
 import json
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
@@ -69,6 +71,29 @@ def to_index(result: SuiteResult, docs: str = "docs/reference/protocol.md") -> d
     }
 
 
+# Characters XML 1.0 cannot hold even escaped: the C0 controls other than tab, newline
+# and carriage return, lone surrogates, and U+FFFE/U+FFFF. An agent's own words reach
+# the report (its standard error, its error frames, its exception messages), and
+# colour codes (ESC) in a log are common: left in, they make the file unreadable to
+# every JUnit consumer.
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def _xml_text(text: str) -> str:
+    return _NOT_XML.sub(lambda m: f"\\x{{{ord(m.group()):x}}}", text)
+
+
+def _xml_safe(root: ET.Element) -> None:
+    """Make every text and attribute of the tree representable in XML 1.0."""
+    for el in root.iter():
+        if el.text:
+            el.text = _xml_text(el.text)
+        if el.tail:
+            el.tail = _xml_text(el.tail)
+        for key, value in el.attrib.items():
+            el.attrib[key] = _xml_text(value)
+
+
 def to_junit(result: SuiteResult) -> str:
     """JUnit XML of a run (one testcase per case)."""
     failures = sum(c.verdict in ("fail", "xpass") for c in result.cases)
@@ -102,6 +127,7 @@ def to_junit(result: SuiteResult) -> str:
         tc = ET.SubElement(suite, "testcase", classname="conformance.PORT", name="adapter")
         err = ET.SubElement(tc, "error", message=result.adapter_error.splitlines()[0])
         err.text = result.adapter_error
+    _xml_safe(suites)
     ET.indent(suites)
     return ET.tostring(suites, encoding="unicode", xml_declaration=True) + "\n"
 
@@ -151,7 +177,9 @@ def write_reports(
         "junit": out / "junit.xml",
         "markdown": out / "report.md",
     }
+    # A lone surrogate (an agent can send one as a JSON escape, "\\udc80") cannot be
+    # encoded in UTF-8; it is written as its escape rather than failing the report.
     paths["json"].write_text(json.dumps(to_index(result, docs), indent=2) + "\n", "utf-8")
     paths["junit"].write_text(to_junit(result), "utf-8")
-    paths["markdown"].write_text(to_markdown(result, docs), "utf-8")
+    paths["markdown"].write_text(to_markdown(result, docs), "utf-8", "backslashreplace")
     return paths

@@ -15,8 +15,10 @@ those cases muted, so that one run gives a verdict on every case. Verdicts:
   `xpass` is a failure of the run (the list is stale).
 
 Exit code (`SuiteResult.exit_code`): 3 when the agent broke the port (crashed, hung,
-wrote garbage), else 1 for any `fail` or `xpass`, else 2 for any `inconclusive` or when
-no case ran at all, else 0.
+wrote garbage, or behaved differently when a schedule was replayed with the same
+seeds), else 1 for any `fail` or `xpass`, else 2 for any `inconclusive` or when no case
+ran at all, else 0. The first port error ends the run: it is neither replayed nor
+shrunk (a replay of a hung agent would wait out its timeout again).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from typing import Any
 from hypothesis import HealthCheck, Phase, Verbosity, given, settings
 from hypothesis import seed as hypothesis_seed
 from hypothesis import strategies as st
+from hypothesis.errors import Flaky
 from hypothesis.reporting import with_reporter
 from hypothesis.stateful import run_state_machine_as_test
 
@@ -39,7 +42,14 @@ from conformance.checks import Violation
 from conformance.errors import AdapterError
 from conformance.exit_codes import EXIT_ADAPTER_ERROR, EXIT_INCONCLUSIVE, EXIT_OK, EXIT_VIOLATION
 from conformance.machines import spec_parameters
-from conformance.scheduler import RunConfig, Sink, ViolationFound, chaos_machine, convergence_test
+from conformance.scheduler import (
+    AdapterAbort,
+    RunConfig,
+    Sink,
+    ViolationFound,
+    chaos_machine,
+    convergence_test,
+)
 
 __all__ = [
     "DEFAULT_EXAMPLES",
@@ -128,7 +138,10 @@ class SuiteResult:
         head = f"{self.agent}: {len(self.cases)} cases ({parts}), {self.examples} schedules"
         head += f" in {self.seconds:.1f} s, seed {self.seed}"
         if self.adapter_error:
-            head += "\nadapter error: " + self.adapter_error.splitlines()[0]
+            first = self.adapter_error.splitlines()[0]
+            if not first.startswith("adapter error"):  # not "adapter error: adapter error"
+                first = "adapter error: " + first
+            head += "\n" + first
         for c in self.cases:
             if c.verdict in ("fail", "xpass"):
                 first = c.failure.violations[0].detail if c.failure else "passed but listed"
@@ -142,6 +155,25 @@ class ConformanceFailure(AssertionError):
     def __init__(self, result: SuiteResult) -> None:
         self.result = result
         super().__init__(result.summary())
+
+
+_NOT_REPEATABLE = (
+    "agent not repeatable: a schedule replayed with the same seeds made it behave "
+    "differently, so no failure of it can be replayed or shrunk; an agent must draw "
+    "all its randomness from the seed it is given (PORT-10), and not depend on the "
+    "wall clock or on other runs"
+)
+
+
+def _flatten(exc: BaseException) -> list[BaseException]:
+    """The exceptions inside a (nested) exception group, or the exception itself."""
+    if isinstance(exc, BaseExceptionGroup):
+        return [leaf for sub in exc.exceptions for leaf in _flatten(sub)]
+    return [exc]
+
+
+def _indent(text: str) -> str:
+    return "\n".join("    " + line for line in text.splitlines())
 
 
 def read_known_failing(path: str | Path) -> list[str]:
@@ -283,8 +315,22 @@ def run_suite(
                 if not record(exc, scenario, attempt, reported):
                     break  # nothing new: a muted case raised through; stop here
                 continue
+            except AdapterAbort as exc:
+                adapter_error = exc.error.report()
+                if exc.trace:
+                    adapter_error += "\n  message trace before it:\n" + _indent(exc.trace)
+                break
             except AdapterError as exc:
                 adapter_error = exc.report()
+                break
+            except Flaky as exc:
+                # Replaying the same schedule with the same seeds made the agent behave
+                # differently (hypothesis checks each failure, and the choices that led
+                # to it, on a replay). What it did the first time is still evidence.
+                for found in _flatten(exc):
+                    if isinstance(found, ViolationFound):
+                        record(found, scenario, attempt, reported)
+                adapter_error = _NOT_REPEATABLE + "\n  hypothesis: " + str(exc).splitlines()[0]
                 break
             break
     results = []
@@ -343,16 +389,18 @@ def check_agent(
     factory: AgentFactory,
     *,
     raise_on_failure: bool = True,
+    timeout: float | None = None,
     **options: Any,
 ) -> SuiteResult:
     """Check an in-process agent factory `factory(agent_id, rng, params)` against the suite.
 
     For use inside any test suite: returns the `SuiteResult`, and raises
     `ConformanceFailure` (an AssertionError) when its exit code is not 0 unless
-    `raise_on_failure` is false. `options` are those of `run_suite`.
+    `raise_on_failure` is false. `timeout` bounds each call of an agent in seconds
+    (`conformance.adapters.InProcessHandle`); `options` are those of `run_suite`.
     """
     name = options.pop("name", getattr(factory, "__name__", "agent"))
-    result = run_suite(in_process(factory, name=name), name=name, **options)
+    result = run_suite(in_process(factory, name=name, timeout=timeout), name=name, **options)
     if raise_on_failure and result.exit_code != EXIT_OK:
         raise ConformanceFailure(result)
     return result

@@ -20,16 +20,19 @@ Two scenarios, both driven by hypothesis data and both stepping agents only thro
 
 Failures shrink (hypothesis) to a short schedule; `ViolationFound` carries the
 violations and the rendered message trace of the failing run; hypothesis adds the
-steps of the schedule and, with `print_blob`, the reproduce blob to its notes.
+steps of the schedule and, with `print_blob`, the reproduce blob to its notes. An
+agent that breaks the port (an `AdapterError`: it crashed, hung, wrote garbage) stops
+a scenario at once with `AdapterAbort`, which hypothesis does not replay or shrink.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from hypothesis import strategies as st
@@ -43,9 +46,11 @@ from hypothesis.stateful import (
 
 from conformance.adapters import HandleFactory
 from conformance.checks import Checker, Violation
+from conformance.errors import AdapterError
 from conformance.harness import HarnessWorld
 
 __all__ = [
+    "AdapterAbort",
     "RunConfig",
     "Sink",
     "ViolationFound",
@@ -88,6 +93,42 @@ class ViolationFound(AssertionError):
         self.trace = trace
         lines = [f"{v.case} at t={v.t:.2f}: {v.detail}" for v in violations]
         super().__init__("\n".join(lines) + "\n\nmessage trace:\n" + trace)
+
+
+class AdapterAbort(BaseException):
+    """An agent broke the port (`error`, an `AdapterError`): the scenario stops at once.
+
+    A BaseException, so that hypothesis lets it through as it does KeyboardInterrupt,
+    instead of taking it for a failing example to replay and shrink: every replay of a
+    hung agent would wait out its timeout again (a hundred replays of a 5 s timeout
+    are minutes), and a crash needs no shrunk schedule to be reported. `trace` is the
+    end of the message trace before it.
+    """
+
+    def __init__(self, error: AdapterError, trace: str) -> None:
+        self.error = error
+        self.trace = trace
+        super().__init__(error.report())
+
+
+_ABORT_TRACE_LINES = 30
+
+_Method = TypeVar("_Method", bound=Callable[..., None])
+
+
+def _stops_on_adapter_error(method: _Method) -> _Method:
+    """A rule of the chaos machine that raises `AdapterAbort` for an `AdapterError`."""
+
+    @functools.wraps(method)
+    def rule_body(self: Any, *args: Any, **kwargs: Any) -> None:
+        try:
+            method(self, *args, **kwargs)
+        except AdapterError as exc:
+            world = getattr(self, "world", None)
+            trace = "" if world is None else world.trace.render(last=_ABORT_TRACE_LINES)
+            raise AdapterAbort(exc, trace) from exc
+
+    return rule_body  # type: ignore[return-value]
 
 
 def _raise_new(checker: Checker, config: RunConfig, done: int, sink: Sink) -> int:
@@ -158,6 +199,7 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
             seed=st.integers(0, 2**31 - 1),
             arena=st.sampled_from([4.0, 7.0, 12.0]),
         )
+        @_stops_on_adapter_error
         def start(self, n: int, seed: int, arena: float) -> None:
             self.world = HarnessWorld(
                 config.factory,
@@ -227,12 +269,14 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
         # -- time ---------------------------------------------------------------------
         @precondition(lambda self: self.ready())
         @rule(ticks=st.integers(1, 12), dt=st.sampled_from([0.1, 0.25, 0.5, 1.0]))
+        @_stops_on_adapter_error
         def run(self, ticks: int, dt: float) -> None:
             for _ in range(ticks):
                 self.c.tick(dt)
 
         @precondition(lambda self: self.ready())
         @rule(dt=st.sampled_from([5.5, 16.0, 31.0, 45.0]))
+        @_stops_on_adapter_error
         def leap(self, dt: float) -> None:
             self.c.leap(dt)
             self.c.tick(0.1)
@@ -300,6 +344,7 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
         # -- crash and restart --------------------------------------------------------
         @precondition(lambda self: self.ready())
         @rule(i=agent_index)
+        @_stops_on_adapter_error
         def crash_or_restart(self, i: int) -> None:
             a = self.agent(i)
             if self.w.alive(a):
@@ -356,6 +401,7 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
             refcount=st.integers(1, 3),
             label=st.none() | st.integers(low, high),
         )
+        @_stops_on_adapter_error
         def ground(self, i: int, dx: float, dy: float, refcount: int, label: int | None) -> None:
             a = self.agent(i)
             x, y = self.w.world_position(a)
@@ -363,6 +409,7 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
 
         @precondition(lambda self: self.ready())
         @rule()
+        @_stops_on_adapter_error
         def ground_proposed(self) -> None:
             """Give the recipient of a proposal in flight its label first (LM-7)."""
             for item in self.w.in_flight():
@@ -384,6 +431,7 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
             twice=st.booleans(),
             ticks=st.integers(0, 10),
         )
+        @_stops_on_adapter_error
         def meet(
             self, i: int, j: int, d: float, isolate: bool, taken: bool, twice: bool, ticks: int
         ) -> None:
@@ -410,6 +458,7 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
             pb=st.sampled_from(["label_at_meeting", "location_exchanger"]),
             ticks=st.integers(0, 10),
         )
+        @_stops_on_adapter_error
         def cross(self, i: int, j: int, pa: str, pb: str, ticks: int) -> None:
             """Two agents invite each other in the same step (AG-4)."""
             a, b = self.pair(i, j)
@@ -435,6 +484,7 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
             wait=st.sampled_from([True, True, False]),
             ticks=st.sampled_from([12, 16, 12, 3]),
         )
+        @_stops_on_adapter_error
         def demonstrate(self, i: int, j: int, k: int, c1: int, wait: bool, ticks: int) -> None:
             """Set up one cell of the decision table, then have d show it to o.
 
@@ -487,6 +537,7 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
 
         @precondition(lambda self: self.ready())
         @rule(i=agent_index, dx=st.floats(-1.5, 1.5), dy=st.floats(-1.5, 1.5))
+        @_stops_on_adapter_error
         def show_goal(self, i: int, dx: float, dy: float) -> None:
             a = self.agent(i)
             if not self.w.alive(a):
@@ -530,7 +581,12 @@ def convergence_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject],
         hub_index = data.draw(st.integers(0, n - 1), label="hub")
         rng = np.random.default_rng(seed)
         home = [(60.0 * i, 300.0) for i in range(n)]
-        world = HarnessWorld(config.factory, rng, n, positions=home, params=config.agent_params)
+        try:
+            world = HarnessWorld(
+                config.factory, rng, n, positions=home, params=config.agent_params
+            )
+        except AdapterError as exc:
+            raise AdapterAbort(exc, "") from exc
         sink.examples += 1
         checker = Checker(world, config.protocol, tolerance=config.tolerance, grace=config.grace)
         reported = 0
@@ -587,6 +643,8 @@ def convergence_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject],
                         f"(label, refcount) there: {held}",
                     )
             _raise_new(checker, config, reported, sink)
+        except AdapterError as exc:
+            raise AdapterAbort(exc, world.trace.render(last=_ABORT_TRACE_LINES)) from exc
         finally:
             sink.exercised.update(checker.exercised)
             world.close()

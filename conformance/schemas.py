@@ -153,9 +153,17 @@ def cached_port_problems(definition: str, value: Any) -> list[str]:
     Most steps of most agents return the same few actions (nothing to send, keep the
     motion), and schema validation dominates the cost of a step; remembering the
     verdict for recently seen values makes those steps cheap. `value` must be
-    JSON-shaped (the adapters copy it through JSON text first).
+    JSON-shaped (the adapters copy it through JSON text first). A large value is not
+    remembered: the cache keeps its text, and an agent answering a different
+    megabyte-long action at every step would otherwise fill memory with them.
     """
-    return list(_problems_of_text(definition, json.dumps(value, sort_keys=True)))
+    text = json.dumps(value, sort_keys=True)
+    if len(text) > _CACHED_TEXT:
+        return port_problems(definition, value)
+    return list(_problems_of_text(definition, text))
+
+
+_CACHED_TEXT = 1 << 14  # characters; the actions of a normal step are far shorter
 
 
 @lru_cache(maxsize=4096)

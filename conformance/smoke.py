@@ -128,64 +128,70 @@ def smoke(
         record("handshake", "fail", f"{exc.kind}: {exc.detail}")
         report.error = exc
 
-    observations = [minimal_observation(0.0)]
-    observations.append(minimal_observation(0.1, peers=[{"id": _PEER, "x": 2.0, "y": 0.5}]))
-    observations.append(
-        minimal_observation(0.2, messages=["{not json", {"v": 1, "type": "NO_SUCH_TYPE"}])
-    )
-    for i in range(max(steps, 0)):
-        obs = observations[i] if i < len(observations) else minimal_observation(round(0.1 * i, 6))
+    try:
+        observations = [minimal_observation(0.0)]
+        observations.append(minimal_observation(0.1, peers=[{"id": _PEER, "x": 2.0, "y": 0.5}]))
+        observations.append(
+            minimal_observation(0.2, messages=["{not json", {"v": 1, "type": "NO_SUCH_TYPE"}])
+        )
+        for i in range(max(steps, 0)):
+            obs = (
+                observations[i] if i < len(observations) else minimal_observation(round(0.1 * i, 6))
+            )
 
-        def do_step(h: AgentHandle, obs: dict[str, Any] = obs) -> str:
-            action = h.step(obs)
-            what = "plain"
-            if obs["peers"]:
-                what = "peer in view"
-            elif obs["messages"]:
-                what = "malformed inbox"
-            motion = action["motion"]
-            kind = "null" if motion is None else motion["kind"]
-            return f"{what}: {len(action['messages'])} message(s), motion {kind}"
+            def do_step(h: AgentHandle, obs: dict[str, Any] = obs) -> str:
+                action = h.step(obs)
+                what = "plain"
+                if obs["peers"]:
+                    what = "peer in view"
+                elif obs["messages"]:
+                    what = "malformed inbox"
+                motion = action["motion"]
+                kind = "null" if motion is None else motion["kind"]
+                return f"{what}: {len(action['messages'])} message(s), motion {kind}"
 
-        attempt(f"step {i + 1}", do_step)
+            attempt(f"step {i + 1}", do_step)
 
-    def list_groundings(h: AgentHandle) -> str:
-        return f"{len(h.hook({'hook': 'list_groundings'})['groundings'])} grounding(s)"
+        def list_groundings(h: AgentHandle) -> str:
+            return f"{len(h.hook({'hook': 'list_groundings'})['groundings'])} grounding(s)"
 
-    made: dict[str, Any] = {}
+        made: dict[str, Any] = {}
 
-    def create_grounding(h: AgentHandle) -> str:
-        g = h.hook({"hook": "create_grounding", "x": 1.0, "y": 2.0})["grounding"]
-        if g is None:
-            return "made none"
-        made.update(g)
-        return f"label {g['label']} count {g['refcount']} at ({g['x']:.2f}, {g['y']:.2f})"
+        def create_grounding(h: AgentHandle) -> str:
+            g = h.hook({"hook": "create_grounding", "x": 1.0, "y": 2.0})["grounding"]
+            if g is None:
+                return "made none"
+            made.update(g)
+            return f"label {g['label']} count {g['refcount']} at ({g['x']:.2f}, {g['y']:.2f})"
 
-    def listed_after(h: AgentHandle) -> str:
-        groundings = h.hook({"hook": "list_groundings"})["groundings"]
-        if made and not any(g["label"] == made["label"] for g in groundings):
-            raise AdapterError(f"the grounding made (label {made['label']}) is not listed")
-        return f"{len(groundings)} grounding(s)"
+        def listed_after(h: AgentHandle) -> str:
+            groundings = h.hook({"hook": "list_groundings"})["groundings"]
+            if made and not any(g["label"] == made["label"] for g in groundings):
+                raise AdapterError(f"the grounding made (label {made['label']}) is not listed")
+            return f"{len(groundings)} grounding(s)"
 
-    def initiate(h: AgentHandle) -> str:
-        request = {"hook": "initiate", "protocol": "label_at_meeting", "peer": _PEER}
-        result = h.hook(request)
-        return "accepted" if result["accepted"] else "declined"
+        def initiate(h: AgentHandle) -> str:
+            request = {"hook": "initiate", "protocol": "label_at_meeting", "peer": _PEER}
+            result = h.hook(request)
+            return "accepted" if result["accepted"] else "declined"
 
-    attempt("hook list_groundings", list_groundings)
-    attempt("hook create_grounding", create_grounding)
-    attempt("hook list_groundings again", listed_after)
-    attempt("hook initiate", initiate)
+        attempt("hook list_groundings", list_groundings)
+        attempt("hook create_grounding", create_grounding)
+        attempt("hook list_groundings again", listed_after)
+        attempt("hook initiate", initiate)
 
-    if handle is None or report.error is not None:
-        record("shutdown", "skip", "the agent is no longer running")
-    else:
-        handle.close()
-        code = getattr(handle, "exit_code", None)
-        if code is None or code == 0:
-            record("shutdown", "ok", "exit status 0" if code == 0 else "closed")
+        if handle is None or report.error is not None:
+            record("shutdown", "skip", "the agent is no longer running")
         else:
-            record("shutdown", "fail", f"exit status {code} after shutdown (expected 0)")
-    if handle is not None:
-        handle.close()
+            handle.close()
+            code = getattr(handle, "exit_code", None)
+            if code is None or code == 0:
+                record("shutdown", "ok", "exit status 0" if code == 0 else "closed")
+            else:
+                record("shutdown", "fail", f"exit status {code} after shutdown (expected 0)")
+    finally:
+        # Also when interrupted (Ctrl-C, SIGTERM): a subprocess agent runs in a
+        # session of its own and would outlive the check.
+        if handle is not None:
+            handle.close()
     return report

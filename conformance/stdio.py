@@ -11,14 +11,20 @@ What this adapter guarantees to its caller:
   agent is killed and `AgentHung` raised;
 - no answer line is longer than `max_line` bytes (`AgentLineTooLong`);
 - an answer that is not a JSON object, is the wrong frame, or fails the port schema
-  raises `AgentNotJson`, `AgentWrongFrame` or `AgentSchemaInvalid`; an agent that dies
-  raises `AgentCrashed` with its exit status; `{"port": "error"}` raises
-  `AgentErrorFrame` and leaves the agent running;
+  raises `AgentNotJson`, `AgentWrongFrame` or `AgentSchemaInvalid` (JSON is read
+  strictly, `conformance.adapters.parse_json`: no NaN, no number that overflows a
+  double, no nesting deeper than `MAX_DEPTH` levels); an agent that dies raises
+  `AgentCrashed` with its exit status; `{"port": "error"}` raises `AgentErrorFrame`
+  and leaves the agent running, except in answer to `init`: an agent refusing to
+  start is stopped;
+- an agent that exits while a process it started still holds its output is reported
+  as crashed at once, not as hung when the timeout runs out;
 - the agent's standard error is drained by a background thread into a ring of its
   last lines, so a chatty agent never blocks on a full pipe; every error carries that
   ring and the last lines read from standard output;
 - `close` sends `shutdown`, waits briefly, then terminates and kills the agent's
-  process group, and always reaps the process: no zombies.
+  process group, and always reaps the process: no zombies; whatever the agent left
+  running in its process group is killed too, even after a clean exit.
 
 Timeouts use `selectors` on the raw pipe descriptors (Linux and other POSIX systems).
 They are measured with a monotonic wall clock: they bound real waiting on a real
@@ -41,7 +47,7 @@ from collections import deque
 from collections.abc import Mapping, Sequence
 from typing import IO, Any, cast
 
-from conformance.adapters import AgentHandle, HandleFactory, check_hook_request
+from conformance.adapters import AgentHandle, HandleFactory, check_hook_request, parse_json
 from conformance.errors import (
     AdapterError,
     AgentCrashed,
@@ -89,8 +95,17 @@ def _brief(value: Any) -> str:
     return text if len(text) <= 200 else text[:197] + "..."
 
 
-def _reject_constant(name: str) -> Any:
-    raise ValueError(f"{name} is not valid JSON")
+def _status(code: int) -> str:
+    """An exit status for a report: `3`, or `-9 (killed by SIGKILL)`."""
+    if code >= 0:
+        return str(code)
+    try:
+        return f"{code} (killed by {signal.Signals(-code).name})"
+    except ValueError:
+        return f"{code} (killed by signal {-code})"
+
+
+_POLL = 0.05  # seconds between checks that the agent is still alive while waiting
 
 
 class _StderrRing:
@@ -204,7 +219,13 @@ class SubprocessHandle(AgentHandle):
         self._read_sel.register(self._stdout.fileno(), selectors.EVENT_READ)
         self._write_sel = selectors.DefaultSelector()
         self._write_sel.register(self._stdin.fileno(), selectors.EVENT_WRITE)
-        self._handshake(seed, dict(params or {}), startup_timeout or timeout)
+        try:
+            self._handshake(seed, dict(params or {}), startup_timeout or timeout)
+        except BaseException:
+            # Nobody gets this handle to close it; whatever stopped the handshake (the
+            # agent, Ctrl-C, SIGTERM) must not leave the process running.
+            self._terminate(graceful=False)
+            raise
 
     # -- the frames -----------------------------------------------------------------
 
@@ -220,7 +241,14 @@ class SubprocessHandle(AgentHandle):
         if problems:
             self.close()
             raise ValueError(f"invalid init frame: {'; '.join(problems)}")
-        frame = self._exchange(init, timeout, "init")
+        try:
+            frame = self._exchange(init, timeout, "init")
+        except AgentErrorFrame as exc:
+            # The agent refuses to start (PORT-10): nobody will drive it further, and
+            # the handle is never returned to be closed, so stop it here.
+            self.close()
+            exc.stderr_tail = self._stderr.tail()
+            raise
         if frame.get("port") != "ready":
             raise self._fail(
                 HandshakeError, f"expected a 'ready' frame in answer to init, got {_brief(frame)}"
@@ -284,7 +312,7 @@ class SubprocessHandle(AgentHandle):
         self._write(json.dumps(frame, allow_nan=False).encode() + b"\n", deadline, what)
         line = self._read_line(deadline, what, timeout)
         try:
-            value = json.loads(line.decode("utf-8"), parse_constant=_reject_constant)
+            value = parse_json(line.decode("utf-8"))
         except (UnicodeDecodeError, ValueError) as exc:
             raise self._fail(AgentNotJson, f"answer to {what} is not JSON: {exc}") from None
         if not isinstance(value, dict):
@@ -375,7 +403,18 @@ class SubprocessHandle(AgentHandle):
                 raise self._fail(
                     AgentHung, f"no answer to {what} within {timeout} s", timeout=timeout
                 )
-            if not self._read_sel.select(remaining):
+            if not self._read_sel.select(min(remaining, _POLL)):
+                # An exited process has closed its descriptors: if its output is still
+                # not readable (not even end of file), a process it started holds it.
+                if self._proc.poll() is not None and not self._read_sel.select(0):
+                    # No answer is coming; waiting out the timeout would only report a
+                    # crash as a hang.
+                    if self._buf:
+                        self._stdout_tail.append(_shown(bytes(self._buf)) + "  (no newline)")
+                    raise self._crashed(
+                        f"exited before answering {what}, leaving a process it started "
+                        "holding its output (killed)"
+                    )
                 continue
             try:
                 chunk = os.read(self._stdout.fileno(), 1 << 16)
@@ -396,7 +435,7 @@ class SubprocessHandle(AgentHandle):
         except subprocess.TimeoutExpired:
             code = None
             detail += " (and was still running; killed)"
-        suffix = "" if code is None else f"; exit status {code}"
+        suffix = "" if code is None else f"; exit status {_status(code)}"
         error = self._fail(AgentCrashed, detail + suffix, exit_code=code)
         assert isinstance(error, AgentCrashed)
         return error
@@ -464,8 +503,11 @@ class SubprocessHandle(AgentHandle):
                     self._proc.wait()  # after SIGKILL this returns promptly
                     break
                 self._signal(signals.pop(0))
+        # Whatever the agent started and left behind goes with it.
+        self._signal(signal.SIGKILL)
         self.exit_code = self._proc.returncode
-        # The process is gone; its stderr reaches EOF unless a child still holds it.
+        # The process group is gone; stderr reaches EOF unless a process that left the
+        # group (a daemon in a session of its own) still holds it.
         self._stderr.join(self.shutdown_grace)
         self._read_sel.close()
         self._write_sel.close()
@@ -476,13 +518,15 @@ class SubprocessHandle(AgentHandle):
                 self._stderr_stream.close()
 
     def _signal(self, sig: signal.Signals) -> None:
-        if self._proc.poll() is not None:
-            return
+        # The whole process group, even when the agent itself has exited: a process it
+        # started (and left holding its pipes) is still in the group, and would outlive
+        # the run otherwise. The group id cannot be reused while any member lives.
         try:
             os.killpg(self._proc.pid, sig)
         except (ProcessLookupError, PermissionError):
-            with contextlib.suppress(ProcessLookupError):
-                self._proc.send_signal(sig)
+            if self._proc.poll() is None:
+                with contextlib.suppress(ProcessLookupError):
+                    self._proc.send_signal(sig)
 
 
 class ProcessPool:
@@ -557,8 +601,13 @@ class PooledSubprocessFactory:
         self.pool = ProcessPool(command, pool_size, env=options.get("env"), cwd=options.get("cwd"))
 
     def __call__(self, agent_id: int, seed: int, params: Mapping[str, Any]) -> AgentHandle:
+        try:
+            process = self.pool.take()
+        except OSError as exc:  # the program went away, or the system is out of processes
+            name = " ".join(self.pool.argv)
+            raise AdapterError(f"cannot start {name!r}: {exc}", agent=name) from exc
         return SubprocessHandle(
-            self.command, agent_id, seed, params, process=self.pool.take(), **self.options
+            self.command, agent_id, seed, params, process=process, **self.options
         )
 
     def close(self) -> None:

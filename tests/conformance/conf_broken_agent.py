@@ -26,12 +26,22 @@ Modes:
   stderr_volume    writes 8 MiB to stderr on every step (long lines), then answers
   stdout_close     answers one step, closes stdout, and keeps running
   double_answer    answers the second step with two lines
+  deep_json        answers steps with a JSON value nested 100000 deep
+  huge_number      answers steps with a goto to x = 1e400 (infinite once parsed)
+  fork_exit        at the second step exits 0, leaving a child that ignores SIGTERM
+                   holding its pipes (its pid goes to standard error)
+  signal_exit      at the second step kills itself with SIGKILL
+  refuse_init      answers init with {"port": "error"} (PORT-10) and carries on
+
+With CONF_BROKEN_PIDS set to a file name, an agent appends its pid to that file when
+its init frame arrives, so that a test can look for it after the harness has gone.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 import time
 
@@ -58,6 +68,9 @@ def main(mode: str) -> int:
         frame = json.loads(line)
         kind = frame["port"]
         if kind == "init":
+            if os.environ.get("CONF_BROKEN_PIDS"):
+                with open(os.environ["CONF_BROKEN_PIDS"], "a") as pids:
+                    pids.write(f"{os.getpid()}\n")
             if mode == "hang_start":
                 time.sleep(60)
             elif mode == "not_json_ready":
@@ -66,6 +79,8 @@ def main(mode: str) -> int:
                 say(EMPTY)
             elif mode == "wrong_version":
                 say({"port": "ready", "port_version": 2, "name": "future"})
+            elif mode == "refuse_init":
+                say({"port": "error", "error": "I cannot honour these parameters"})
             else:
                 say({"port": "ready", "port_version": 1, "name": f"broken-{mode}"})
             continue
@@ -90,12 +105,27 @@ def main(mode: str) -> int:
             raise RuntimeError("lost my map in step 3")
         if mode == "hang_step" and steps == 2:
             time.sleep(60)
+        if mode == "fork_exit" and steps == 2:
+            child = os.fork()
+            if child == 0:
+                signal.signal(signal.SIGTERM, signal.SIG_IGN)
+                time.sleep(60)  # the child keeps stdin, stdout and stderr open
+                os._exit(0)
+            print(f"child {child}", file=sys.stderr, flush=True)
+            os._exit(0)
+        if mode == "signal_exit" and steps == 2:
+            os.kill(os.getpid(), signal.SIGKILL)
         if mode == "stdout_close" and steps == 2:
             sys.stdout.close()
             os.close(1)
             time.sleep(60)
         if mode == "garbage":
             raw("hello, I am not JSON")
+        elif mode == "deep_json":
+            raw('{"port": "action", "action": ' + "[" * 100000 + "]" * 100000 + "}")
+        elif mode == "huge_number":
+            goto = '{"kind": "goto", "x": 1e400, "y": 0.0}'
+            raw('{"port": "action", "action": {"messages": [], "motion": ' + goto + "}}")
         elif mode == "json_array":
             say([1, 2, 3])
         elif mode == "wrong_frame":

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -121,3 +122,31 @@ class Chatty(Puppet):
 def make_chatty(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> Puppet:
     """A factory of `Chatty` puppets, for `python -m conformance.serve`."""
     return Chatty(agent_id, rng, params)
+
+
+class Quitter(Puppet):
+    """A puppet that calls `sys.exit(0)` in its second step (an agent "shutting down")."""
+
+    def step(self, obs: dict[str, Any]) -> Any:
+        if self.observations:
+            sys.exit(0)
+        return super().step(obs)
+
+
+def make_quitter(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> Puppet:
+    """A factory of `Quitter` puppets, for `--factory conf_puppets:make_quitter`."""
+    return Quitter(agent_id, rng, params)
+
+
+class Sleeper(Puppet):
+    """A puppet that sleeps for a minute in its second step (an agent stuck in a loop)."""
+
+    def step(self, obs: dict[str, Any]) -> Any:
+        if self.observations:
+            time.sleep(60)
+        return super().step(obs)
+
+
+def make_sleeper(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> Puppet:
+    """A factory of `Sleeper` puppets, for `--factory conf_puppets:make_sleeper`."""
+    return Sleeper(agent_id, rng, params)

@@ -210,6 +210,19 @@ def test_follow_or_face_of_an_unknown_peer_is_blocked() -> None:
     assert world.motion(1)[1] == "blocked"
 
 
+def test_a_goto_too_far_for_the_world_is_blocked_not_a_crash() -> None:
+    # Valid by the port schema, but the poses on the way overflow to inf and NaN, and
+    # the next observation could not be sent (JSON has neither).
+    world, puppets = world_of(2, positions=[(0.0, 0.0), (1.0, 0.0)])
+    puppets[1].script = [action(motion={"kind": "goto", "x": 1.7e308, "y": 1.7e308})]
+    world.step(1)
+    assert world.motion(1)[1] == "blocked"
+    world.advance(1.0)
+    world.step_all()
+    assert world.world_position(1) == (0.0, 0.0)
+    assert port_problems("observation", last_obs(puppets, 1)) == []
+
+
 # -- network ----------------------------------------------------------------------------
 
 

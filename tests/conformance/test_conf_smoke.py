@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import os
 import shlex
 import subprocess
 import sys
+from collections.abc import Mapping
+from typing import Any
 
 import pytest
 from conf_puppets import BROKEN_AGENT, HERE, TINY_AGENT, PuppetFactory
@@ -14,6 +17,8 @@ from conformance import (
     EXIT_OK,
     EXIT_USAGE,
     AgentCrashed,
+    AgentHandle,
+    SubprocessHandle,
     in_process,
     smoke,
     subprocess_factory,
@@ -117,3 +122,23 @@ def test_python_dash_m_conformance_end_to_end() -> None:
         )
         assert done.returncode == code, done.stdout + done.stderr
         assert shown in done.stdout
+
+
+def test_an_interrupted_smoke_check_still_stops_its_agent() -> None:
+    # The agent runs in a session of its own: left running by a check stopped with
+    # Ctrl-C (or SIGTERM), it outlived the command.
+    started: list[SubprocessHandle] = []
+
+    def factory(agent_id: int, seed: int, params: Mapping[str, Any]) -> AgentHandle:
+        started.append(SubprocessHandle(TINY_AGENT, agent_id, seed, params, timeout=5.0))
+        return started[-1]
+
+    def emit(line: str) -> None:
+        if "step 1" in line:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        smoke(factory, emit=emit)
+    assert started and started[0].closed
+    with pytest.raises(ProcessLookupError):
+        os.kill(started[0].pid, 0)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import gc
 import os
+import re
+import time
 from typing import Any
 
 import pytest
@@ -20,6 +22,8 @@ from conformance import (
     AgentSchemaInvalid,
     AgentWrongFrame,
     HandshakeError,
+    PooledSubprocessFactory,
+    ProcessPool,
     SubprocessHandle,
     minimal_observation,
 )
@@ -280,3 +284,81 @@ def test_a_dropped_handle_does_not_leave_its_process_behind() -> None:
     del handle
     gc.collect()
     assert reaped(pid)
+
+
+def dead(pid: int) -> bool:
+    """True when `pid` is gone or a zombie: a killed process that is not our child
+    waits for init to reap it, which some containers' init does only now and then."""
+    if reaped(pid):
+        return True
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except OSError:
+        return reaped(pid)
+
+
+def gone(pid: int, within: float = 2.0) -> bool:
+    """True when `pid` is dead (see `dead`) within `within` seconds."""
+    deadline = time.monotonic() + within
+    while not dead(pid):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.02)
+    return True
+
+
+@pytest.mark.parametrize(
+    ("mode", "needle"),
+    [
+        # json.loads raises RecursionError, which no caller expected
+        ("deep_json", "nested deeper than the 64 levels"),
+        # json.loads reads 1e400 as inf, and an infinite goto reached the harness
+        ("huge_number", "1e400 is out of range"),
+    ],
+)
+def test_json_the_wire_cannot_carry_is_not_json(mode: str, needle: str) -> None:
+    err, pid = step_failure(mode)
+    assert isinstance(err, AgentNotJson)
+    assert needle in err.detail
+    assert reaped(pid)
+
+
+def test_an_agent_exiting_with_a_child_holding_its_pipes_is_a_crash_and_the_child_dies() -> None:
+    # The agent's output never reaches end of file while its child lives: it used to be
+    # reported as hung after the full timeout, and the child (ignoring SIGTERM) lived on.
+    handle = broken("fork_exit", timeout=5.0)
+    handle.step(minimal_observation(0.0))
+    t0 = time.monotonic()
+    with pytest.raises(AgentCrashed) as info:
+        handle.step(minimal_observation(0.1))
+    assert time.monotonic() - t0 < 2.0
+    err = info.value
+    assert "exited before answering step 2" in err.detail and err.exit_code == 0
+    child = [int(m.group(1)) for line in err.stderr_tail if (m := re.match(r"child (\d+)", line))]
+    assert child and gone(child[0])
+    assert reaped(handle.pid)
+
+
+def test_an_agent_killed_by_a_signal_is_named() -> None:
+    err, _ = step_failure("signal_exit", ok_steps=1)
+    assert isinstance(err, AgentCrashed) and err.exit_code == -9
+    assert "killed by SIGKILL" in err.detail
+
+
+def test_an_agent_refusing_init_is_stopped() -> None:
+    pool = ProcessPool([*BROKEN_AGENT, "refuse_init"], 0)
+    process = pool.take()
+    with pytest.raises(AgentErrorFrame, match="cannot honour these parameters") as info:
+        SubprocessHandle([*BROKEN_AGENT, "refuse_init"], 1, 0, {}, process=process, **FAST)
+    # Stopped at once, not whenever the half-made handle is collected: the error held
+    # here keeps that handle alive through its traceback.
+    assert reaped(process.pid)
+    assert info.value.error == "I cannot honour these parameters"
+
+
+def test_an_agent_program_that_cannot_be_started_from_the_pool_is_an_adapter_error() -> None:
+    # An empty pool starts each process on demand; an OSError there escaped the suite.
+    factory = PooledSubprocessFactory(["/nonexistent/agent-binary"], 0)
+    with pytest.raises(AdapterError, match="cannot start"):
+        factory(1, 0, {})

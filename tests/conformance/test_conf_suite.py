@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import sys
+import time
+from typing import Any
 
+import numpy as np
 import pytest
+from conf_puppets import BROKEN_AGENT, Puppet
 
 from conformance import (
     ConformanceFailure,
@@ -100,3 +104,45 @@ def test_check_agent_raises_for_a_broken_agent() -> None:
     failure = info.value.result.by_id("AG-5.cooldown").failure
     assert failure is not None and "cooling down" in failure.violations[0].detail
     assert "->" in failure.trace and "seed 0" in failure.replay
+
+
+def test_a_hung_agent_ends_the_run_after_one_timeout_not_one_per_replay() -> None:
+    # Hypothesis replays and shrinks every failure; for a hung agent each replay waited
+    # out the timeout again: about a hundred of them for this three-example run.
+    t0 = time.monotonic()
+    with PooledSubprocessFactory([*BROKEN_AGENT, "hang_step"], 1, timeout=0.5) as factory:
+        result = run_suite(factory, cases=["KB-2.unique"], examples=3, convergence_examples=0)
+    assert time.monotonic() - t0 < 8
+    assert result.exit_code == 3 and result.examples <= 3
+    assert result.adapter_error is not None
+    assert "no answer to step 2 within 0.5 s" in result.adapter_error
+    assert "message trace before it" in result.adapter_error
+
+
+def test_an_agent_that_is_not_repeatable_gets_a_verdict_not_a_hypothesis_traceback() -> None:
+    listings = []
+
+    class Moody(Puppet):
+        """Lists a label twice (KB-2) the first time any agent is asked, never again:
+        like an agent drawing from the wall clock instead of its seed (PORT-10)."""
+
+        def hook(self, request: dict[str, Any]) -> Any:
+            if request["hook"] == "list_groundings":
+                listings.append(self.agent_id)
+                if len(listings) == 1:
+                    g = {"label": 5, "x": 0.0, "y": 0.0, "refcount": 1}
+                    return {"groundings": [g, dict(g)]}
+            return super().hook(request)
+
+    def moody(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> Moody:
+        return Moody(agent_id, rng, params)
+
+    # The replay of the failing example passes: hypothesis raised FlakyFailure, which
+    # went through the runner and out of the command as a traceback, with no report.
+    result = check_agent(
+        moody, cases=["KB-*"], examples=5, steps=10, convergence_examples=0, raise_on_failure=False
+    )
+    assert result.exit_code == 3
+    assert result.adapter_error is not None and "not repeatable" in result.adapter_error
+    assert "PORT-10" in result.adapter_error
+    assert result.by_id("KB-2.unique").verdict == "fail"  # what it did is still reported

@@ -12,7 +12,6 @@ from hypothesis import strategies as st
 from sim_testkit import message, observation_validator
 
 from refagent.observation import looks_valid
-
 from sim import (
     AgentError,
     FiducialConfig,
