@@ -12,7 +12,7 @@
 Run ``python -m sim.experiment run quick``; see ``sim.experiment.__main__``.
 """
 
-from .execute import DaskBackend, LocalBackend, RunSummary, run_experiment
+from .execute import BackendError, DaskBackend, LocalBackend, RunSummary, run_experiment
 from .metrics import (
     MERGE_DISTANCE,
     Interval,
@@ -36,7 +36,7 @@ from .spec import (
     preset_names,
     world_config,
 )
-from .store import GridMismatchError, ResultStore, StoreError
+from .store import GridMismatchError, ResultStore, StoreBusyError, StoreError
 from .trial import LEARNT, Placement, TrialTask, placements, run_trial
 
 __all__ = [
@@ -44,6 +44,7 @@ __all__ = [
     "LEARNT",
     "MERGE_DISTANCE",
     "PRESET_DIR",
+    "BackendError",
     "Cell",
     "DaskBackend",
     "ExperimentSpec",
@@ -54,6 +55,7 @@ __all__ = [
     "ResultStore",
     "RunSummary",
     "SpecError",
+    "StoreBusyError",
     "StoreError",
     "TrialKey",
     "TrialTask",

@@ -4,23 +4,77 @@
   run a preset (``quick``, ``paper``) or a TOML file; results go to DIR (default
   ``runs/<name>``); an interrupted run resumes when started again; the report is
   written at the end and its path printed.
-- ``report RUN_DIR``: write the figures and the report page of a run.
+- ``report RUN_DIR [--out DIR]``: write the figures and the report page of a run (into
+  ``RUN_DIR/report``, or DIR: a run in a read-only directory can still be reported).
 - ``bench``: time trials on one core (see ``sim.experiment.bench``).
 
-Exit codes: 0 done, 1 some trials failed (rerun to retry them), 2 bad input,
-130 interrupted.
+Exit codes: 0 done, 1 some trials failed (rerun to retry them), 2 bad input (or a
+store, directory or scheduler that cannot be used), 130 interrupted (Ctrl-C), 143
+terminated (SIGTERM, as sent by ``timeout``, ``kill`` or a batch system).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+from collections.abc import Iterator
 from pathlib import Path
+from types import FrameType
 
 from .spec import SpecError, load_spec
 from .store import StoreError
 
 __all__ = ["main"]
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, turned into the same orderly stop as Ctrl-C."""
+
+
+@contextlib.contextmanager
+def _sigterm_stops() -> Iterator[None]:
+    """While running, SIGTERM stops the run as Ctrl-C does: the worker processes are
+    stopped and the message says how to resume. Python's default would end the process
+    at once, silently, leaving its workers to the operating system."""
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        raise _Terminated
+
+    try:
+        previous = signal.signal(signal.SIGTERM, stop)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _report(run_dir: Path, out_dir: Path | None = None) -> int:
+    """Write the report of a stored run; 0, or 2 with a message naming the problem."""
+    from .report import write_report
+
+    try:
+        with _sigterm_stops():
+            page = write_report(run_dir, out_dir)
+    except StoreError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
+        how = "terminated" if isinstance(exc, _Terminated) else "interrupted"
+        print(f"\n{how} while writing the report; the results are untouched: "
+              f"python -m sim.experiment report {run_dir} writes it", file=sys.stderr)  # fmt: skip
+        return 143 if isinstance(exc, _Terminated) else 130
+    except OSError as exc:
+        where = exc.filename or out_dir or run_dir / "report"
+        print(f"error: cannot write the report in {where}: {exc.strerror or exc}"
+              " (report RUN_DIR --out DIR writes it elsewhere)", file=sys.stderr)  # fmt: skip
+        return 2
+    print(f"report: {page}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--no-report", action="store_true", help="do not write the report")
     rep = sub.add_parser("report", help="write the figures and report page of a run")
     rep.add_argument("run_dir", type=Path)
+    rep.add_argument("--out", type=Path, default=None,
+                     help="where to write the report (RUN_DIR/report)")  # fmt: skip
     bench = sub.add_parser("bench", help="time trials on one core")
     bench.add_argument("rest", nargs=argparse.REMAINDER)
     args = parser.parse_args(argv)
@@ -46,17 +102,9 @@ def main(argv: list[str] | None = None) -> int:
 
         return bench_main(args.rest)
     if args.command == "report":
-        from .report import write_report
+        return _report(args.run_dir, args.out)
 
-        try:
-            page = write_report(args.run_dir)
-        except StoreError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        print(f"report: {page}")
-        return 0
-
-    from .execute import run_experiment
+    from .execute import BackendError, run_experiment
 
     try:
         spec = load_spec(args.experiment)
@@ -68,17 +116,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = args.out or Path("runs") / spec.name
     try:
-        summary = run_experiment(
-            spec, out, workers=args.workers, scheduler=args.scheduler,
-            show_progress=not args.no_progress,
-        )  # fmt: skip
-    except StoreError as exc:
+        with _sigterm_stops():
+            summary = run_experiment(
+                spec, out, workers=args.workers, scheduler=args.scheduler,
+                show_progress=not args.no_progress,
+            )  # fmt: skip
+    except (StoreError, BackendError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"\ninterrupted: finished trials are stored in {out}; run again to resume",
+    except KeyboardInterrupt as exc:
+        how = "terminated" if isinstance(exc, _Terminated) else "interrupted"
+        print(f"\n{how}: finished trials are stored in {out}; run again to resume",
               file=sys.stderr)  # fmt: skip
-        return 130
+        return 143 if isinstance(exc, _Terminated) else 130
     print(
         f"{summary.ran} trial(s) run, {summary.already_done} already stored, "
         f"{len(summary.failed)} failed, of {summary.total}; results: {summary.database}"
@@ -89,10 +139,9 @@ def main(argv: list[str] | None = None) -> int:
     if summary.failed:
         print("failed trials (run again to retry): " + ", ".join(summary.failed), file=sys.stderr)
     if not args.no_report and summary.already_done + summary.ran > 0:
-        from .report import write_report
-
-        page = write_report(out)
-        print(f"report: {page}")
+        code = _report(out)
+        if code:
+            return code
     return 1 if summary.failed else 0
 
 

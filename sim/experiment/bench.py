@@ -15,13 +15,17 @@ target for ``quick`` is 5 minutes on a 2-core machine.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from .spec import Cell, TrialKey, load_spec
+from refagent.robot import STRATEGIES
+from sim.layout import layout_names
+
+from .spec import _MAX_TEAM, Cell, SpecError, TrialKey, load_spec
 from .trial import TrialTask, run_trial
 
 __all__ = ["main", "time_preset", "time_trial"]
@@ -79,10 +83,18 @@ def main(argv: list[str] | None = None) -> int:
     preset.add_argument("--workers", type=int, default=None)
     args = parser.parse_args(argv)
     if args.what == "preset":
+        if args.workers is not None and args.workers < 1:
+            preset.error("--workers must be at least 1")
+        try:
+            load_spec(args.name)  # refuse a bad name or file before timing anything
+        except SpecError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         seconds = time_preset(args.name, args.workers)
         print(f"preset {args.name}: {seconds:.1f} s wall (target for quick: "
               f"{QUICK_TARGET_SECONDS:.0f} s)")  # fmt: skip
         return 0
+    _check_trial_args(trial, args)
     total, per, result = time_trial(
         args.robots, args.layout, args.iterations, args.strategy, args.seed, args.give_up
     )
@@ -98,6 +110,24 @@ def main(argv: list[str] | None = None) -> int:
               f"(mean {mean:.1f} s per iteration): {mean * args.extrapolate_to / 60:.1f} min "
               f"(target {TRIAL_TARGET_SECONDS / 60:.0f} min)")  # fmt: skip
     return 0
+
+
+def _check_trial_args(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse bad arguments with a usage message (argparse exits 2), rather than a
+    traceback from deep inside the trial."""
+    if not 1 <= args.robots <= _MAX_TEAM:
+        parser.error(f"--robots must be in 1..{_MAX_TEAM}, got {args.robots}")
+    if args.layout not in layout_names():
+        parser.error(f"--layout {args.layout!r} is not a layout; layouts: {layout_names()}")
+    if args.iterations < 1 or args.extrapolate_to < 1:
+        parser.error("--iterations and --extrapolate-to must be at least 1")
+    if args.strategy not in STRATEGIES:
+        parser.error(f"--strategy {args.strategy!r} is not a strategy; strategies: "
+                     f"{list(STRATEGIES)}")  # fmt: skip
+    if args.seed < 0:
+        parser.error(f"--seed must be >= 0, got {args.seed}")
+    if not (math.isfinite(args.give_up) and args.give_up > 0):
+        parser.error(f"--give-up must be a positive number of seconds, got {args.give_up}")
 
 
 if __name__ == "__main__":

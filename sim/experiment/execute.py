@@ -27,7 +27,7 @@ import signal
 import time
 import traceback
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -50,9 +50,14 @@ from .spec import ExperimentSpec, TrialKey
 from .store import ResultStore
 from .trial import TrialTask, run_trial
 
-__all__ = ["DaskBackend", "LocalBackend", "RunSummary", "run_experiment", "work"]
+__all__ = ["BackendError", "DaskBackend", "LocalBackend", "RunSummary", "run_experiment", "work"]
 
 _MAX_POOL_RESTARTS = 3
+
+
+class BackendError(RuntimeError):
+    """The workers cannot be reached: no Dask scheduler at the address, a malformed
+    address, or the ``distributed`` package missing."""
 
 
 @dataclass
@@ -178,8 +183,16 @@ class DaskBackend:
     """Trials on a Dask distributed cluster at ``address`` (``tcp://host:port``)."""
 
     def __init__(self, address: str) -> None:
-        distributed = _distributed()
-        self.client: Any = distributed.Client(address, timeout=30)
+        try:
+            distributed = _distributed()
+        except ImportError as exc:
+            raise BackendError(f"--scheduler needs the Dask distributed package: {exc}") from None
+        try:
+            self.client: Any = distributed.Client(address, timeout=30)
+        except (OSError, ValueError, TypeError) as exc:
+            # OSError: nothing answers (a timeout is one); ValueError / TypeError: the
+            # address is malformed ("missing port number", an unknown protocol)
+            raise BackendError(f"cannot reach the Dask scheduler {address!r}: {exc}") from None
         self._name = f"groundcomm-progress-{uuid.uuid4().hex}"
         self._queue: Any = distributed.Queue(self._name, client=self.client)
 
@@ -231,12 +244,47 @@ def run_experiment(
         summary.code_changed = store.note_code(code_fingerprint())
         # biggest teams first: the longest trials start early, so the grid ends sooner
         pending.sort(key=lambda t: (-t.cell.team_size, t))
-        backend: Backend = DaskBackend(scheduler) if scheduler else LocalBackend(workers)
+        backend: Backend | None = None
         try:
+            if scheduler:
+                backend = DaskBackend(scheduler)
+            else:
+                with _signals_held():
+                    backend = LocalBackend(workers)
             _drive(spec, pending, backend, store, summary, show_progress, console)
         finally:
-            backend.close()
+            if backend is not None:
+                backend.close()
     return summary
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold Ctrl-C and SIGTERM while the local backend starts its helper processes.
+
+    Interrupted there, the coordinator would go without the backend it could close,
+    and the half-started manager process would die on a broken pipe with a traceback
+    of its own. Held, the signal is delivered again as soon as the backend exists (and
+    so is closed by the caller's ``finally``). Only the handlers of this process are
+    swapped, not the signal mask, which the worker processes would inherit."""
+    pending: list[int] = []
+
+    def hold(signum: int, frame: object) -> None:
+        pending.append(signum)
+
+    held = (signal.SIGINT, signal.SIGTERM)
+    try:
+        previous = {s: signal.signal(s, hold) for s in held}
+    except ValueError:  # not the main thread: signals are not ours to handle
+        yield
+        return
+    try:
+        yield
+    finally:
+        for held_signal, handler in previous.items():
+            signal.signal(held_signal, handler)
+        for signum in dict.fromkeys(pending):
+            signal.raise_signal(signum)
 
 
 def _drive(

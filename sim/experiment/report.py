@@ -23,7 +23,7 @@ import itertools
 import json
 import math
 import zlib
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -64,13 +64,13 @@ _COLOURS = {
 Claim = tuple[str, str, str]  # (claim, verdict, evidence)
 
 
-def write_report(run_dir: str | Path) -> Path:
-    """Write every figure and the report page of the run in ``run_dir``; returns the
-    path of ``report.md``."""
+def write_report(run_dir: str | Path, out_dir: str | Path | None = None) -> Path:
+    """Write every figure and the report page of the run in ``run_dir`` into
+    ``out_dir`` (default ``run_dir/report``); returns the path of ``report.md``."""
     run = Path(run_dir)
     with ResultStore(run / "results.sqlite") as store:
         data = analyse(store)
-        out = run / "report"
+        out = Path(out_dir) if out_dir is not None else run / "report"
         out.mkdir(parents=True, exist_ok=True)
         figures = _figures(data, store, out)
     blocks = _page(data, figures)
@@ -280,7 +280,11 @@ def claims(data: Analysis) -> list[Claim]:
     ind = [c for c in cells if c.reference == "indexical"]
     out: list[Claim] = []
 
-    def verdict(ok: bool) -> str:
+    def verdict(ok: bool, measured: Iterable[float] = ()) -> str:
+        # a measure that is n/a (a partial run: no trial paired with its control yet)
+        # is no evidence either way, so the claim is not tested rather than not held
+        if not all(math.isfinite(v) for v in measured):
+            return "not tested"
         return "held" if ok else "not held"
 
     def fmt(v: float) -> str:
@@ -290,8 +294,12 @@ def claims(data: Analysis) -> list[Claim]:
     for reference in ("indexical", "symbolic"):
         arm = [c for c in cells if c.reference == reference]
         claim = f"grounded goal communication improves on the control arm ({reference})"
-        if arm:
-            iv = data.group("improvement", arm)
+        iv = data.group("improvement", arm)
+        if arm and iv.n == 0:
+            # treatment trials but none paired with its control yet (a partial run):
+            # nothing was measured, which is not evidence against the claim
+            out.append((claim, "not tested", "no treatment trial with its control stored"))
+        elif arm:
             ok = math.isfinite(iv.low) and iv.low > 0 if iv.n > 1 else iv.mean > 0
             out.append((claim, verdict(ok), f"improvement {_iv(iv, '%')} over {iv.n} seed(s)"))
         else:
@@ -302,13 +310,15 @@ def claims(data: Analysis) -> list[Claim]:
     text = ", ".join(f"{t}: {fmt(by_team[t])} %" for t in teams)
     if len(upto8) >= 2:
         ok = all(by_team[a] < by_team[b] for a, b in itertools.pairwise(upto8))
-        out.append(("improvement rises with team size up to 8 robots", verdict(ok), text))
+        out.append(("improvement rises with team size up to 8 robots",
+                    verdict(ok, [by_team[t] for t in upto8]), text))  # fmt: skip
     else:
         out.append(("improvement rises with team size up to 8 robots", "not tested",
                     f"team sizes in the run: {teams}"))  # fmt: skip
     if 8 in teams and 16 in teams:
         ok = by_team[16] <= by_team[8] + ABOUT_EQUAL
-        out.append(("improvement flat or falling from 8 to 16 robots", verdict(ok), text))
+        out.append(("improvement flat or falling from 8 to 16 robots",
+                    verdict(ok, [by_team[8], by_team[16]]), text))  # fmt: skip
     else:
         out.append(("improvement flat or falling from 8 to 16 robots", "not tested",
                     f"team sizes in the run: {teams}"))  # fmt: skip
@@ -321,22 +331,24 @@ def claims(data: Analysis) -> list[Claim]:
     den_text = ", ".join(f"{_NAMES[s]} {fmt(den[s])}" for s in strategies)
     full = len(strategies) == 3
 
-    def rank_claim(claim: str, needed: bool, ok: bool, evidence: str) -> None:
-        out.append((claim, verdict(ok) if needed else "not tested",
+    def rank_claim(
+        claim: str, needed: bool, ok: bool, evidence: str, measured: dict[str, float]
+    ) -> None:
+        out.append((claim, verdict(ok, measured.values()) if needed else "not tested",
                     evidence if needed else f"strategies in the run: {strategies}"))  # fmt: skip
 
     rank_claim("label-at-meeting gives the largest improvement (indexical)",
                "label_at_meeting" in strategies and len(strategies) >= 2,
-               _strictly("label_at_meeting", imp, 0), imp_text)  # fmt: skip
+               _strictly("label_at_meeting", imp, 0), imp_text, imp)  # fmt: skip
     rank_claim("spatial entropy is second (indexical)", full,
-               full and _strictly("spatial_entropy", imp, 1), imp_text)  # fmt: skip
+               full and _strictly("spatial_entropy", imp, 1), imp_text, imp)  # fmt: skip
     rank_claim("spatial entropy makes the most groundings",
                "spatial_entropy" in strategies and len(strategies) >= 2,
                _strictly("spatial_entropy", den, 0),
-               den_text)  # fmt: skip
+               den_text, den)  # fmt: skip
     rank_claim("environment feature gives the smallest improvement (indexical)",
                "environment_feature" in strategies and len(strategies) >= 2,
-               _strictly("environment_feature", imp, len(imp) - 1), imp_text)  # fmt: skip
+               _strictly("environment_feature", imp, len(imp) - 1), imp_text, imp)  # fmt: skip
     sym = [c for c in cells if c.reference == "symbolic" and c.layout == "split" and c.arena == 11]
     sym_strats = [s for s in TREATMENT_STRATEGIES if any(c.strategy == s for c in sym)]
     sym_imp = {s: _arm_mean(data, "improvement", [c for c in sym if c.strategy == s])
@@ -344,7 +356,8 @@ def claims(data: Analysis) -> list[Claim]:
     sym_text = ", ".join(f"{_NAMES[s]} {fmt(v)} %" for s, v in sym_imp.items())
     if "environment_feature" in sym_strats and len(sym_strats) >= 2:
         ok = _strictly("environment_feature", sym_imp, 0)
-        out.append(("symbolic, split 11x11: environment feature is best", verdict(ok), sym_text))
+        out.append(("symbolic, split 11x11: environment feature is best",
+                    verdict(ok, sym_imp.values()), sym_text))  # fmt: skip
     else:
         out.append(("symbolic, split 11x11: environment feature is best", "not tested",
                     "needs symbolic cells of several strategies in split 11x11"))  # fmt: skip
@@ -356,7 +369,8 @@ def claims(data: Analysis) -> list[Claim]:
         b = data.group("improvement", split_ind)
         ok = abs(a.mean - b.mean) <= ABOUT_EQUAL or _overlap(a, b)
         out.append(("symbolic, split 11x11: label-at-meeting about equal to its indexical result",
-                    verdict(ok), f"symbolic {_iv(a, '%')}, indexical {_iv(b, '%')}"))  # fmt: skip
+                    verdict(ok, [a.mean, b.mean]),
+                    f"symbolic {_iv(a, '%')}, indexical {_iv(b, '%')}"))  # fmt: skip
     else:
         out.append(("symbolic, split 11x11: label-at-meeting about equal to its indexical result",
                     "not tested", "needs label-at-meeting in split 11x11 with both references"))

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, fields, is_dataclass, replace
@@ -63,6 +64,11 @@ LAYOUT_KINDS = ("open", "office", "split", "hallway")
 _TOP_KEYS = ("name", "description", "iterations", "seeds", "control", "robot", "world", "grid")
 _GRID_KEYS = ("strategies", "references", "team_sizes", "arenas", "layouts")
 _MAX_TEAM = 64
+# Sanity limits, far above any study (the paper: 200 iterations, 3 seeds). They turn
+# a typo such as "iterations = 2000000" into an error before anything runs, instead of
+# a run that would never end; a seed count beyond them would not even fit in memory.
+_MAX_ITERATIONS = 100_000
+_MAX_SEEDS = 10_000
 
 
 class SpecError(ValueError):
@@ -165,7 +171,9 @@ def preset_names() -> list[str]:
 def load_spec(name_or_path: str | Path) -> ExperimentSpec:
     """Load a preset by name (``"quick"``) or an experiment file by path; validate it."""
     path = Path(name_or_path)
-    if path.suffix != ".toml" and not path.exists():
+    # only a file counts: "run quick" from a directory that holds a run directory named
+    # "quick" (runs/quick) must still mean the preset, not try to read the directory
+    if path.suffix != ".toml" and not path.is_file():
         candidate = PRESET_DIR / f"{name_or_path}.toml"
         if not candidate.exists():
             raise SpecError(
@@ -177,6 +185,8 @@ def load_spec(name_or_path: str | Path) -> ExperimentSpec:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise SpecError(f"{path}: cannot read experiment file: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"{path}: not UTF-8 text (TOML must be UTF-8): {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{path}: not valid TOML: {exc}") from None
     try:
@@ -191,12 +201,11 @@ def parse_spec(
     """Validate plain data (a parsed TOML document) into an ExperimentSpec."""
     _only(data, _TOP_KEYS, "experiment")
     name = data.get("name", default_name)
-    if not isinstance(name, str) or not name or "/" in name:
-        raise SpecError(f"name must be a non-empty text without '/', got {name!r}")
+    _check_name(name)
     description = data.get("description", "")
     if not isinstance(description, str):
         raise SpecError("description must be text")
-    iterations = _positive_int(data.get("iterations"), "iterations")
+    iterations = _positive_int(data.get("iterations"), "iterations", _MAX_ITERATIONS)
     seeds = _seeds(data.get("seeds"))
     control = data.get("control", True)
     if not isinstance(control, bool):
@@ -210,7 +219,15 @@ def parse_spec(
     except RobotConfigError as exc:
         raise SpecError(f"robot: {exc}") from None
     world = _table(data.get("world", {}), "world")
-    world_config(world)  # validates
+    rate = world_config(world).control_rate  # validates
+    give_up = RobotConfig.from_mapping(robot).give_up_time
+    # a trial runs round(give_up_time x control_rate) control steps per iteration (see
+    # trial.py): with none, no robot ever moves and every time to goal is 0
+    if round(give_up * rate) < 1:
+        raise SpecError(
+            f"robot.give_up_time must allow at least one control step "
+            f"({1.0 / rate:g} s at world.control_rate {rate:g}), got {give_up!r}"
+        )
     blocks = data.get("grid")
     if not isinstance(blocks, list) or not blocks:
         raise SpecError("grid must be one or more [[grid]] tables")
@@ -244,6 +261,11 @@ def _block(block: Any, where: str) -> list[Cell]:
     references = _choices(table["references"], f"{where}.references", REFERENCES)
     teams = _int_list(table["team_sizes"], f"{where}.team_sizes", 1, _MAX_TEAM)
     arenas = _choices(table["arenas"], f"{where}.arenas", ARENAS)
+    for arena in arenas:
+        # 8.0 == 8, so the membership test alone let a float through (team sizes do not)
+        if not isinstance(arena, int):
+            raise SpecError(f"{where}.arenas: {arena!r} is not a whole number; allowed "
+                            f"values: {list(ARENAS)}")  # fmt: skip
     layouts = _choices(table["layouts"], f"{where}.layouts", LAYOUT_KINDS)
     available = set(layout_names())
     out = []
@@ -274,15 +296,32 @@ def _table(value: Any, where: str) -> dict[str, Any]:
     return dict(value)
 
 
-def _positive_int(value: Any, where: str) -> int:
+def _check_name(name: Any) -> None:
+    """The name is the default run directory (``runs/<name>``), so it must be one
+    plain path component: "." or ".." would put the store in ``runs/`` or in the
+    working directory itself, a separator somewhere else, a NUL byte cannot be a path."""
+    if not isinstance(name, str) or not name.strip():
+        raise SpecError(f"name must be a non-empty text, got {name!r}")
+    if name in (".", "..") or any(c in name for c in "/\\") or not name.isprintable():
+        raise SpecError(
+            f"name must be usable as a directory name (no '/', '\\', control "
+            f"characters, and not '.' or '..'), got {name!r}"
+        )
+
+
+def _positive_int(value: Any, where: str, high: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise SpecError(f"{where} must be a whole number of at least 1, got {value!r}")
+    if high is not None and value > high:
+        raise SpecError(f"{where} must be at most {high}, got {value!r}")
     return value
 
 
 def _seeds(value: Any) -> tuple[int, ...]:
     if isinstance(value, int) and not isinstance(value, bool):
-        return tuple(range(_positive_int(value, "seeds")))
+        return tuple(range(_positive_int(value, "seeds", _MAX_SEEDS)))
+    if isinstance(value, list) and len(value) > _MAX_SEEDS:
+        raise SpecError(f"seeds must list at most {_MAX_SEEDS} seeds, got {len(value)}")
     seeds = _int_list(value, "seeds", 0, 2**63 - 1)
     if len(seeds) != len(value):
         raise SpecError(f"seeds must not repeat, got {value}")
@@ -325,8 +364,16 @@ def _dataclass_from(base: Any, overrides: Mapping[str, Any], where: str) -> Any:
             ok = isinstance(value, int | float) and not isinstance(value, bool)
             if ok and isinstance(current, int) and not isinstance(value, int):
                 ok = False
+            # NaN passes every comparison the configs make ("nan < 0" is false), and
+            # the stored grid could never match itself on resume (nan != nan)
+            if ok and not math.isfinite(value):
+                raise SpecError(f"{where}.{key} must be a finite number, got {value!r}")
             if ok and value < 0:
                 raise SpecError(f"{where}.{key} must be >= 0, got {value!r}")
+        elif isinstance(current, tuple) and isinstance(value, list):
+            # TOML has arrays, not tuples: a list is how a tuple field is written
+            value = _tuple_from(value, current, f"{where}.{key}")
+            ok = True
         else:
             ok = isinstance(value, type(current))
         if not ok:
@@ -338,6 +385,20 @@ def _dataclass_from(base: Any, overrides: Mapping[str, Any], where: str) -> Any:
         return replace(base, **changes)
     except (TypeError, ValueError) as exc:
         raise SpecError(f"{where}: {exc}") from None
+
+
+def _tuple_from(value: list[Any], current: tuple[Any, ...], where: str) -> tuple[Any, ...]:
+    """A TOML array for a tuple field, its items checked against the default's."""
+    floats = bool(current) and all(isinstance(c, float) for c in current)
+    for item in value:
+        if floats:
+            if isinstance(item, bool) or not isinstance(item, int | float):
+                raise SpecError(f"{where}: {item!r} is not a number")
+            if not math.isfinite(item):
+                raise SpecError(f"{where}: {item!r} is not a finite number")
+        elif current and (isinstance(item, bool) or not isinstance(item, type(current[0]))):
+            raise SpecError(f"{where}: {item!r} is not of type {type(current[0]).__name__}")
+    return tuple(float(v) if floats else v for v in value)
 
 
 def _plain(value: Any) -> Any:

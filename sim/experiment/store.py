@@ -13,20 +13,34 @@ each trial either whole or not at all: restarting runs exactly the trials withou
 ``trials`` row, and primary keys refuse any duplicate. A finished run has every trial
 and recomputes nothing. A store opened with a grid that differs from the stored one is
 refused with ``GridMismatchError``, naming what differs.
+
+One writer at a time. Opening a store to run (with a spec) takes an exclusive lock on
+``results.sqlite.lock`` beside it, held until the store is closed; a second run on the
+same directory is refused at once with ``StoreBusyError`` (otherwise it would compute
+the same trials and crash on the first duplicate). The operating system drops the lock
+when its process dies, so a killed run never leaves a stale one.
+
+Never overwritten. Before anything is written, a file that is not SQLite, is damaged
+(``PRAGMA quick_check``) or holds tables of some other program is refused and left as
+it is. Opening a store only to read it (no spec: the report) never writes to it, and
+works in a read-only directory too.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import socket
 import sqlite3
 from collections.abc import Iterator
 from contextlib import closing
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from .spec import ExperimentSpec
 
-__all__ = ["SCHEMA_VERSION", "GridMismatchError", "ResultStore", "StoreError"]
+__all__ = ["SCHEMA_VERSION", "GridMismatchError", "ResultStore", "StoreBusyError", "StoreError"]
 
 SCHEMA_VERSION = 1
 
@@ -73,6 +87,7 @@ _ITER_COLS = (
     "demonstration_invitations", "conflicts", "stats",
 )  # fmt: skip
 _GROUNDING_COLS = ("robot", "label", "x", "y", "own_x", "own_y", "refcount")
+_TABLES = ("meta", "trials", "robot_iterations", "iterations", "groundings", "maps", "failures")
 
 
 class StoreError(RuntimeError):
@@ -83,39 +98,148 @@ class GridMismatchError(StoreError):
     """The run directory holds results of a different grid than the one given."""
 
 
+class StoreBusyError(StoreError):
+    """Another process is running on this store (it holds the writer's lock)."""
+
+
 class ResultStore:
     """One run's SQLite database. Open with a spec to run, or without one to read."""
 
     def __init__(self, path: str | Path, spec: ExperimentSpec | None = None) -> None:
         self.path = Path(path)
-        if spec is None and not self.path.exists():
-            raise StoreError(f"{self.path}: no results database here")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._lock: IO[str] | None = None
+        self.db = self._open_to_write() if spec is not None else self._open_to_read()
         try:
-            self.db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-            self.db.execute("PRAGMA journal_mode=WAL")
-            self.db.execute("PRAGMA synchronous=NORMAL")
-            self.db.executescript(_SCHEMA)
-        except sqlite3.DatabaseError as exc:
+            meta = self.meta()
+            try:
+                version = int(meta.get("schema_version", SCHEMA_VERSION))
+            except ValueError:
+                raise StoreError(f"{self.path}: not a usable results database: schema "
+                                 f"version {meta['schema_version']!r}") from None  # fmt: skip
+            if version != SCHEMA_VERSION:
+                raise StoreError(
+                    f"{self.path}: schema version {version}, expected {SCHEMA_VERSION}"
+                )
+            if spec is not None:
+                self._bind(spec, meta)
+            elif "grid" not in meta:
+                raise StoreError(f"{self.path}: this database holds no run")
+        except BaseException:
+            self.close()
+            raise
+
+    def _open_to_read(self) -> sqlite3.Connection:
+        """Open without ever writing: a report must not change the file it reads, nor
+        create tables in a database that turns out not to be a run's.
+
+        Read-write mode first (nothing is written; it lets the last connection tidy
+        up the "-wal" and "-shm" files as a run's own connections do), then read-only
+        (a read-only file), then immutable: a WAL database needs its "-shm" index file
+        even to read and cannot create one in a read-only directory, but with no
+        "-wal" file beside it every result is in the main file, which cannot change."""
+        if not self.path.is_file():
+            raise StoreError(f"{self.path}: no results database here")
+        uri = self.path.resolve().as_uri()  # percent-encodes spaces, '?' and '#'
+        wal = self.path.with_name(self.path.name + "-wal")
+        modes = ["mode=rw", "mode=ro"]
+        if not (wal.exists() and wal.stat().st_size > 0):
+            modes.append("mode=ro&immutable=1")
+        failure: sqlite3.OperationalError | None = None
+        for mode in modes:
+            db = None
+            try:
+                db = sqlite3.connect(f"{uri}?{mode}", uri=True, timeout=30.0,
+                                     isolation_level=None)  # fmt: skip
+                names = self._check(db)
+                if "meta" not in names:  # an empty file, or a run killed as it began
+                    raise StoreError(f"{self.path}: this database holds no run")
+                return db
+            except StoreError:
+                if db is not None:
+                    db.close()
+                raise
+            except sqlite3.OperationalError as exc:  # cannot open, or not read-only
+                if db is not None:
+                    db.close()
+                failure = exc
+            except sqlite3.DatabaseError as exc:
+                if db is not None:
+                    db.close()
+                raise StoreError(
+                    f"{self.path}: not a usable results database: {exc}"
+                ) from None
+        hint = f" (its directory may be read-only while {wal.name} still holds results)"
+        raise StoreError(f"{self.path}: cannot read the results database: {failure}"
+                         f"{hint if len(modes) == 2 else ''}")  # fmt: skip
+
+    def _open_to_write(self) -> sqlite3.Connection:
+        run_dir = self.path.parent
+        if run_dir.exists() and not run_dir.is_dir():
+            raise StoreError(f"{run_dir}: cannot be the run directory: it is a file")
+        try:
+            run_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"{run_dir}: cannot create the run directory: "
+                             f"{exc.strerror or exc}") from None  # fmt: skip
+        lock_path = self.path.with_name(self.path.name + ".lock")
+        new_lock = not lock_path.exists()
+        self._lock = _take_lock(self.path)
+        db = None
+        try:
+            db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+            self._check(db)
+            db.execute("PRAGMA journal_mode=WAL")
+            db.execute("PRAGMA synchronous=NORMAL")
+            db.executescript(_SCHEMA)
+        except (StoreError, sqlite3.DatabaseError) as exc:
+            if db is not None:
+                db.close()
+            if new_lock:  # leave a refused directory as it was found
+                with contextlib.suppress(OSError):
+                    lock_path.unlink()
+            self._release()
+            if isinstance(exc, StoreError):
+                raise
+            if isinstance(exc, sqlite3.OperationalError):
+                raise StoreError(f"{self.path}: cannot write the results database: {exc}; "
+                                 "is the run directory writable?") from None  # fmt: skip
             raise StoreError(f"{self.path}: not a usable results database: {exc}") from None
-        meta = self.meta()
-        version = int(meta.get("schema_version", SCHEMA_VERSION))
-        if version != SCHEMA_VERSION:
-            raise StoreError(f"{self.path}: schema version {version}, expected {SCHEMA_VERSION}")
-        if spec is not None:
-            self._bind(spec, meta)
-        elif "grid" not in meta:
-            raise StoreError(f"{self.path}: this database holds no run")
+        return db
+
+    def _check(self, db: sqlite3.Connection) -> set[str]:
+        """Refuse a damaged file or another program's database before using it.
+
+        ``quick_check`` reads every page, so damage shows now rather than as a crash
+        halfway through a report; it takes about a second per 100 MB."""
+        names = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+        foreign = sorted(n for n in names - set(_TABLES) if not n.startswith("sqlite_"))
+        if foreign:
+            raise StoreError(
+                f"{self.path}: not a results database of this runner (it holds the "
+                f"tables {foreign}); it was left unchanged: use another --out directory"
+            )
+        problems = [r[0] for r in db.execute("PRAGMA quick_check")]
+        if problems != ["ok"]:
+            raise StoreError(f"{self.path}: not a usable results database: damaged "
+                             f"({'; '.join(problems[:3])})")  # fmt: skip
+        return names
 
     def _bind(self, spec: ExperimentSpec, meta: dict[str, str]) -> None:
         grid = spec.grid_document()
         if "grid" in meta:
-            stored = json.loads(meta["grid"])
-            if stored != json.loads(json.dumps(grid)):
-                differs = sorted(k for k in set(stored) | set(grid) if stored.get(k) != grid.get(k))
+            try:
+                stored = json.loads(meta["grid"])
+            except ValueError:
+                raise StoreError(f"{self.path}: not a usable results database: its "
+                                 "stored grid is not JSON") from None  # fmt: skip
+            if not isinstance(stored, dict) or stored != json.loads(json.dumps(grid)):
+                old = stored if isinstance(stored, dict) else {}
+                differs = sorted(k for k in set(old) | set(grid) if old.get(k) != grid.get(k))
+                made_from = meta.get("spec_source") or meta.get("name") or "unknown"
                 raise GridMismatchError(
-                    f"{self.path} holds a run of a different grid (differs in {differs}); "
-                    "use another --out directory, or delete this one to start again"
+                    f"{self.path} holds a run of a different grid (differs in {differs}), "
+                    f"made from {made_from}; use another --out directory, or delete this "
+                    "one to start again"
                 )
             return
         with self.transaction():
@@ -130,7 +254,14 @@ class ResultStore:
             self.db.executemany("INSERT INTO meta VALUES (?, ?)", list(rows.items()))
 
     def close(self) -> None:
-        self.db.close()
+        with contextlib.suppress(AttributeError):  # a failed open has no connection
+            self.db.close()
+        self._release()
+
+    def _release(self) -> None:
+        if self._lock is not None:
+            self._lock.close()  # closing the file drops the lock
+            self._lock = None
 
     def __enter__(self) -> ResultStore:
         return self
@@ -157,6 +288,10 @@ class ResultStore:
 
     def write_trial(self, result: dict[str, Any]) -> None:
         """Write one finished trial (a ``run_trial`` result) atomically."""
+        with self._errors("cannot store a trial"):
+            self._write_trial(result)
+
+    def _write_trial(self, result: dict[str, Any]) -> None:
         trial_id = result["trial_id"]
         strategy, reference, team, arena, layout = result["cell"].split("/")
         with self.transaction() as db:
@@ -197,14 +332,14 @@ class ResultStore:
         earlier session of the run ran on different sources."""
         meta = self.meta()
         earlier = {v for k, v in meta.items() if k.startswith("code:")}
-        with self.transaction() as db:
+        with self._errors("cannot write"), self.transaction() as db:
             db.execute("INSERT OR IGNORE INTO meta VALUES (?, ?)", (f"code:{fingerprint}",
                                                                     fingerprint))  # fmt: skip
         return bool(earlier) and earlier != {fingerprint}
 
     def write_failure(self, trial_id: str, error: str) -> None:
         """Record that a trial's worker failed (the trial stays pending)."""
-        with self.transaction() as db:
+        with self._errors("cannot write"), self.transaction() as db:
             (attempt,) = db.execute(
                 "SELECT COUNT(*) FROM failures WHERE trial_id = ?", (trial_id,)
             ).fetchone()
@@ -212,21 +347,35 @@ class ResultStore:
 
     # ------------------------------------------------------------------ reading
 
+    @contextlib.contextmanager
+    def _errors(self, doing: str) -> Iterator[None]:
+        """SQLite's errors (a full disk, damage quick_check could not see, a table
+        missing from a half-made file) as a StoreError naming the file."""
+        try:
+            yield
+        except sqlite3.Error as exc:
+            raise StoreError(f"{self.path}: {doing}: {exc}") from None
+
     def meta(self) -> dict[str, str]:
-        return dict(self.db.execute("SELECT key, value FROM meta").fetchall())
+        with self._errors("cannot read"):
+            return dict(self.db.execute("SELECT key, value FROM meta").fetchall())
 
     def done_ids(self) -> set[str]:
         """Ids of the trials stored whole."""
-        return {r[0] for r in self.db.execute("SELECT trial_id FROM trials")}
+        with self._errors("cannot read"):
+            return {r[0] for r in self.db.execute("SELECT trial_id FROM trials")}
 
     def failures(self) -> list[tuple[str, int, str]]:
-        return list(self.db.execute("SELECT * FROM failures ORDER BY trial_id, attempt"))
+        with self._errors("cannot read"):
+            return list(self.db.execute("SELECT * FROM failures ORDER BY trial_id, attempt"))
 
     def rows(self, table: str, where: str = "", args: tuple[Any, ...] = ()) -> list[dict[str, Any]]:
         """Every row of a table as dicts, in primary-key order (``where`` is SQL)."""
         if table not in ("trials", "robot_iterations", "iterations", "groundings", "maps"):
             raise StoreError(f"no table {table!r}")
-        with closing(self.db.execute(f"SELECT * FROM {table} {where}", args)) as cur:
+        with self._errors("cannot read"), closing(
+            self.db.execute(f"SELECT * FROM {table} {where}", args)
+        ) as cur:
             names = [d[0] for d in cur.description]
             return [dict(zip(names, row, strict=True)) for row in cur]
 
@@ -238,6 +387,36 @@ class ResultStore:
                     {k: _text(v) for k, v in row.items() if k not in skip_columns},
                     sort_keys=True,
                 )
+
+
+def _take_lock(path: Path) -> IO[str]:
+    """The writer's lock on ``<path>.lock``, taken without waiting; the file names the
+    holder so that a refused run can say who holds it."""
+    lock_path = path.with_name(path.name + ".lock")
+    try:
+        handle = open(lock_path, "a+", encoding="utf-8")  # noqa: SIM115 (held open)
+    except OSError as exc:
+        raise StoreError(f"{path.parent}: cannot write in the run directory: "
+                         f"{exc.strerror or exc}") from None  # fmt: skip
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock (one run at a time is then up to the user)
+        return handle
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.seek(0)
+        holder = handle.read().strip() or "another process"
+        handle.close()
+        raise StoreBusyError(
+            f"{path}: another run is writing to this store ({holder}); wait for it to "
+            "end, or use another --out directory"
+        ) from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"pid {os.getpid()} on {socket.gethostname()}\n")
+    handle.flush()
+    return handle
 
 
 def _cell(value: Any) -> Any:

@@ -6,6 +6,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from exp_testkit import hand_made_result as _result
 from exp_testkit import write_tiny
 
 from sim.experiment.__main__ import main
@@ -54,30 +55,6 @@ def test_command_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     assert f"report: {out / 'report' / 'report.md'}" in printed
     assert main(["report", str(out)]) == 0
     assert main(["report", str(tmp_path / "nothing")]) == 2
-
-
-def _result(cell: str, seed: int, time: float, places: int) -> dict:
-    """A hand-made trial result: 2 robots, 1 iteration, every robot ``time`` seconds,
-    both robots holding ``places`` groundings 2 m apart with the same labels."""
-    robots = [
-        {"iteration": 0, "robot": r, "time": time, "found": True, "learnt": "found_itself",
-         "told_at": None, "start_x": 1.0, "start_y": 1.0, "start_theta": 0.0}
-        for r in (1, 2)
-    ]  # fmt: skip
-    iteration = {
-        "iteration": 0, "duration": time, "goal_x": 2.0, "goal_y": 2.0,
-        "groundings_held": 2 * places, "groundings_mean": float(places), "made": 2 * places,
-        "meetings": 0, "meeting_invitations": 0, "demonstrations": 0,
-        "demonstration_invitations": 0, "conflicts": {}, "stats": {},
-    }  # fmt: skip
-    groundings = [
-        {"robot": r, "label": 100 + k, "x": 2.0 * k, "y": 0.5, "own_x": 0.0, "own_y": 0.0,
-         "refcount": 2}
-        for r in (1, 2) for k in range(places)
-    ]  # fmt: skip
-    return {"trial_id": f"{cell}/seed{seed}", "cell": cell, "seed": seed,
-            "iterations": [iteration], "robots": robots, "groundings": groundings,
-            "maps": [], "dropped_messages": 0, "invalid_actions": 0}  # fmt: skip
 
 
 def test_claims_on_hand_made_results(tmp_path: Path) -> None:
