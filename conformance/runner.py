@@ -23,8 +23,9 @@ shrunk (a replay of a hung agent would wait out its timeout again).
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -192,6 +193,42 @@ def read_known_failing(path: str | Path) -> list[str]:
     return out
 
 
+@contextlib.contextmanager
+def _no_local_constants() -> Iterator[None]:
+    """Keep hypothesis from drawing constants out of the modules loaded in the process.
+
+    Hypothesis (since 6.131) now and then draws a literal found in the source of any
+    non-library module imported so far, in place of a random choice. The schedules of a
+    seed would then depend on which modules happen to be loaded: the agent's own, or
+    those a test runner collected before the suite ran (measured: importing
+    `sim.collector` first changed a run of the reference agent from 111 schedules to
+    114, and a case to inconclusive). A conformance run must be repeatable from its
+    seed alone, so while it runs the pool of local constants is empty and the cache of
+    permitted constants is cleared on the way in and out. Older hypothesis versions have
+    no such pool, and nothing is patched.
+    """
+    from hypothesis.internal.conjecture import providers
+
+    original = getattr(providers, "_get_local_constants", None)
+    cache = getattr(providers, "CONSTANTS_CACHE", None)
+    if original is None or cache is None:
+        yield
+        return
+    empty = type(providers.GLOBAL_CONSTANTS)()  # the pool's own type, with nothing in it
+
+    def clear() -> None:
+        inner = getattr(cache, "cache", cache)
+        inner.clear()
+
+    providers._get_local_constants = lambda: empty
+    clear()
+    try:
+        yield
+    finally:
+        providers._get_local_constants = original
+        clear()
+
+
 def _settings(examples: int, steps: int, shrink: bool) -> settings:
     phases = [Phase.explicit, Phase.generate] + ([Phase.shrink] if shrink else [])
     return settings(
@@ -232,6 +269,20 @@ def _run_scenario(
     convergence_examples: int,
 ) -> None:
     """Run one scenario under hypothesis, seeded; raises what its failing example raised."""
+    with _no_local_constants():
+        _run_seeded(scenario, cfg, sink, seed, examples, steps, shrink, convergence_examples)
+
+
+def _run_seeded(
+    scenario: str,
+    cfg: RunConfig,
+    sink: Sink,
+    seed: int,
+    examples: int,
+    steps: int,
+    shrink: bool,
+    convergence_examples: int,
+) -> None:
     if scenario == "chaos":
         machine = chaos_machine(cfg, sink)
         machine._hypothesis_internal_use_seed = seed  # read by run_state_machine_as_test

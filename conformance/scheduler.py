@@ -112,6 +112,8 @@ class AdapterAbort(BaseException):
 
 
 _ABORT_TRACE_LINES = 30
+# steps of 0.1 s `late_accept` waits for the initiator to accept the responder's label
+_LATE_ACCEPT_WAIT = 10
 
 _Method = TypeVar("_Method", bound=Callable[..., None])
 
@@ -451,6 +453,44 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
                         self.w.duplicate(item.seq)  # AG-9: each must be handled once
 
         @precondition(lambda self: self.ready())
+        @rule(i=agent_index, j=agent_index, d=st.floats(1.0, 3.8))
+        @_stops_on_adapter_error
+        def late_accept(self, i: int, j: int, d: float) -> None:
+            """A meeting whose acceptance is held back until the step in which the
+            responder's meeting timer expires: a step's messages come before its timers,
+            so the label still counts (AG-15). Random delays hardly ever hit that step."""
+            a, b = self.pair(i, j)
+            x, y = self.fresh_spot()
+            self.move(b, x, y)
+            self.near(a, b, d, 0.0)
+            if not self.c.initiate(a, "label_at_meeting", b):
+                return
+            accept = None
+            for _ in range(_LATE_ACCEPT_WAIT):
+                self.c.tick(0.1)
+                accept = next(
+                    (
+                        m
+                        for m in self.w.in_flight(b)
+                        if m.sender == a and m.message["type"] == "LABEL_MEETING_ACCEPT"
+                    ),
+                    None,
+                )
+                if accept is not None:
+                    break
+            conv = self.c.monitors[b].certain_conv() if accept is not None else None
+            if accept is None or conv is None or conv.deadline is None:
+                return  # no acceptance to hold, or no one timer to hold it against
+            deadline = conv.deadline
+            self.w.delay(accept.seq, max(0.0, deadline - self.w.t))
+            # straight to the deadline with no step in between (as `leap` does, so every
+            # conversation counts as disturbed); the next step delivers the acceptance
+            # in the very step in which the timer expires
+            if deadline > self.w.t:
+                self.c.leap(deadline - self.w.t)
+            self.c.tick(0.1)
+
+        @precondition(lambda self: self.ready())
         @rule(
             i=agent_index,
             j=agent_index,
@@ -582,9 +622,7 @@ def convergence_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject],
         rng = np.random.default_rng(seed)
         home = [(60.0 * i, 300.0) for i in range(n)]
         try:
-            world = HarnessWorld(
-                config.factory, rng, n, positions=home, params=config.agent_params
-            )
+            world = HarnessWorld(config.factory, rng, n, positions=home, params=config.agent_params)
         except AdapterError as exc:
             raise AdapterAbort(exc, "") from exc
         sink.examples += 1

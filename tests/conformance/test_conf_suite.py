@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import importlib
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -51,7 +53,7 @@ def test_the_checks_use_the_protocol_parameters_the_agents_are_given() -> None:
     result = check_agent(
         load_factory(REF),
         agent_params={"protocol": {"label_min": 1, "label_max": 3}},
-        examples=40,
+        examples=60,
         convergence_examples=2,
     )
     assert result.adapter_error is None
@@ -93,6 +95,31 @@ def test_runs_are_repeatable_with_a_seed() -> None:
         return r.examples, {c.id: c.exercised for c in r.cases}
 
     assert run(3) == run(3)
+
+
+def test_the_schedules_of_a_seed_do_not_depend_on_the_modules_loaded(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Hypothesis draws now and then a literal from the source of any non-library module
+    # loaded in the process; the suite turns that off, or a test runner's choice of what
+    # to import first would change the schedules (it made a case inconclusive in CI).
+    def run() -> tuple[int, dict[str, int]]:
+        r = check_agent(
+            load_factory(REF),
+            cases=["LM-*", "AG-*"],
+            examples=20,
+            steps=30,
+            convergence_examples=0,
+            raise_on_failure=False,
+        )
+        return r.examples, {c.id: c.exercised for c in r.cases}
+
+    before = run()
+    numbers = ", ".join(f"{k / 8}" for k in range(1, 400)) + ", " + ", ".join(map(str, range(400)))
+    (tmp_path / "constants_pool.py").write_text(f"NUMBERS = ({numbers})\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    importlib.import_module("constants_pool")
+    assert run() == before
 
 
 def test_check_agent_raises_for_a_broken_agent() -> None:
