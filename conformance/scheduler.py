@@ -359,7 +359,15 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
         @rule(
             i=agent_index,
             kind=st.sampled_from(
-                ["bad_json", "wrong_types", "unknown_type", "wrong_conv", "stranger"]
+                [
+                    "bad_json",
+                    "wrong_types",
+                    "unknown_type",
+                    "wrong_conv",
+                    "stranger",
+                    "self_sent",
+                    "misaddressed",
+                ]
             ),
             k=st.integers(0, 50),
         )
@@ -386,6 +394,14 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
                 item.update(_WRONG_TYPES[k % len(_WRONG_TYPES)])
             elif kind == "unknown_type":
                 item["type"] = "HELLO_THERE"
+            elif kind in ("self_sent", "misaddressed"):
+                # an invitation, which a careless agent would answer: from the agent
+                # itself, or meant for another (AG-8 has both dropped unanswered)
+                item.update(type="LABEL_MEETING_START", in_reply_to=None, body={})
+                if kind == "self_sent":
+                    item["sender"] = a
+                else:
+                    item["receiver"] = others[(k + 1) % len(others)]
             elif kind == "stranger":
                 item["sender"] = _STRANGER + k
                 # a stranger may even guess a conversation id that is running

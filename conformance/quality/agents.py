@@ -27,6 +27,7 @@ import numpy as np
 __all__ = [
     "accepts_taken_label",
     "answers_duplicates",
+    "answers_own_messages",
     "case2_not_recognised",
     "counts_not_incremented",
     "crossing_never_yields",
@@ -230,6 +231,20 @@ def ignores_cooldown(agent_id: int, rng: np.random.Generator, params: Mapping[st
         from refagent.protocol.core import ProtocolCore
 
         return [(ProtocolCore, "available", lambda self: self.willing)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def answers_own_messages(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """A message naming the agent itself as its sender is taken as any other (AG-8)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol.core import ProtocolCore
+
+        def addressed(self: Any, message: Any) -> bool:
+            return message.receiver in ("*", self.agent_id)  # the sender is not looked at
+
+        return [(ProtocolCore, "_addressed_to_me", addressed)]
 
     return _make(agent_id, rng, params, patches)
 

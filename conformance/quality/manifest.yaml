@@ -43,6 +43,11 @@ agents:
     breaks: AG-5
     catches: [AG-5.cooldown]
     description: invitations are accepted while cooling down
+  - name: answers_own_messages
+    factory: conformance.quality.agents:answers_own_messages
+    breaks: AG-8
+    catches: [AG-8.invalid]
+    description: a message that names the agent itself as its sender is answered
   - name: answers_duplicates
     factory: conformance.quality.agents:answers_duplicates
     breaks: AG-9

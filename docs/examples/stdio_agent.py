@@ -93,8 +93,13 @@ class Agent:
                 del self.groundings[other]
         self.groundings[label] = [x, y, count]
 
-    def fresh_label(self, reserved: set[int]) -> int:
-        """A label neither held nor reserved, drawn uniformly (KB-3)."""
+    def fresh_label(self, reserved: set[int]) -> int | None:
+        """A label neither held nor reserved, drawn uniformly (KB-3); None when every
+        label of the range is held or reserved."""
+        low, high = self.p["label_min"], self.p["label_max"]
+        taken = {label for label in set(self.groundings) | reserved if low <= label <= high}
+        if len(taken) > high - low:
+            return None
         while True:
             label = self.rng.randint(self.p["label_min"], self.p["label_max"])
             if label not in self.groundings and label not in reserved:
@@ -114,6 +119,8 @@ class Agent:
             return False
         if not is_int(item["sender"], 0, 2**31 - 1) or not is_int(item["msg_id"], 0, 2**53 - 1):
             return False
+        if item["sender"] == self.id:
+            return False  # AG-8: no message of ours comes back to us
         if item["receiver"] != ("*" if kind == "GOAL" else self.id):
             return False  # addressed to another agent, or a misaddressed broadcast
         if not isinstance(item["conv"], str) or not CONV_RE.match(item["conv"]):
@@ -177,6 +184,9 @@ class Agent:
                 out.append(self.reply(msg, refusal, {}))
                 return None
             label = self.fresh_label(set())  # LM.R01
+            if label is None:  # no fresh label left: unavailable (KB-3, LM.R02)
+                out.append(self.reply(msg, "LABEL_MEETING_DECLINE", {}))
+                return None
             sent = self.reply(msg, "LABEL_MEETING_LOC_NAME", {"label": label})
             self.conversation = {
                 "peer": msg["sender"],
@@ -206,6 +216,8 @@ class Agent:
                 self.ground_meeting_place(label)  # LM.R04
                 return self.end(now)
             mine = self.fresh_label(conv["reserved"] | {label})  # LM.R05
+            if mine is None:  # nothing left to counter-propose: abort (KB-3, LM.R07)
+                return self.end(now)
             sent = self.reply(msg, "LABEL_MEETING_LOC_NAME", {"label": mine})
             conv.update(last_sent=sent["msg_id"], proposal=mine)
             conv["reserved"].add(mine)
@@ -242,7 +254,10 @@ class Agent:
                 self.insert(label, x, y, count)
             else:
                 existing = self.at(x, y)  # KB-6: an existing grounding stands
-                label = existing if existing is not None else self.fresh_label(set())
+                made = existing if existing is not None else self.fresh_label(set())
+                if made is None:
+                    raise ValueError("every label is in use (KB-3)")
+                label = made
                 if existing is None:
                     self.insert(label, x, y, 1)
                 if "refcount" in frame:

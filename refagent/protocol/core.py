@@ -178,7 +178,7 @@ class ProtocolCore:
         except MessageError as exc:
             self.record(Discarded("invalid", str(exc)))  # AG-8
             return
-        if message.sender == self.agent_id or message.receiver not in ("*", self.agent_id):
+        if not self._addressed_to_me(message):
             self.record(Discarded("not addressed to this agent", message.describe()))  # AG-8
             return
         seen = self._seen_ids.get(message.sender)
@@ -194,6 +194,10 @@ class ProtocolCore:
         if seen is None:
             seen = self._seen_ids[message.sender] = _SeenIds(self.params.duplicate_window)
         seen.add(message.msg_id)
+
+    def _addressed_to_me(self, message: Message) -> bool:
+        """AG-8: a message for this agent (or everyone), and not from this agent itself."""
+        return message.sender != self.agent_id and message.receiver in ("*", self.agent_id)
 
     def invite(self, peer: int, now: float) -> None:
         """Open a meeting with `peer` (LM.I01). Raises LocalProtocolError if AG-2 forbids."""

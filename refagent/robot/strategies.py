@@ -104,7 +104,8 @@ class StrategyContext:
     Attributes:
         now: the robot's time, s.
         pose: the robot's own pose (x, y, theta) in its frame.
-        grid: the robot's occupancy grid, fused with this step's sonar.
+        grid: the robot's occupancy grid as of this step: a reading is fused every
+            `map_period` seconds, and skipped while the robot has not moved.
         markers: the markers seen this step, in the order the host listed them.
         in_conversation: whether the robot holds a conversation (then ground nothing).
         config: the robot's configuration.
