@@ -270,27 +270,14 @@ def _run_scenario(
 ) -> None:
     """Run one scenario under hypothesis, seeded; raises what its failing example raised."""
     with _no_local_constants():
-        _run_seeded(scenario, cfg, sink, seed, examples, steps, shrink, convergence_examples)
-
-
-def _run_seeded(
-    scenario: str,
-    cfg: RunConfig,
-    sink: Sink,
-    seed: int,
-    examples: int,
-    steps: int,
-    shrink: bool,
-    convergence_examples: int,
-) -> None:
-    if scenario == "chaos":
-        machine = chaos_machine(cfg, sink)
-        machine._hypothesis_internal_use_seed = seed  # read by run_state_machine_as_test
-        run_state_machine_as_test(machine, settings=_settings(examples, steps, shrink))
-        return
-    body = convergence_test(cfg, sink)
-    test = settings(_settings(convergence_examples, steps, shrink))(given(st.data())(body))
-    hypothesis_seed(seed)(test)()
+        if scenario == "chaos":
+            machine = chaos_machine(cfg, sink)
+            machine._hypothesis_internal_use_seed = seed  # read by run_state_machine_as_test
+            run_state_machine_as_test(machine, settings=_settings(examples, steps, shrink))
+            return
+        body = convergence_test(cfg, sink)
+        test = settings(_settings(convergence_examples, steps, shrink))(given(st.data())(body))
+        hypothesis_seed(seed)(test)()
 
 
 def run_suite(

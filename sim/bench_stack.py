@@ -63,8 +63,7 @@ def run_stack_bench(
     """Run the scenario ``repeat`` times from scratch; returns the figures of the quickest
     run by CPU time (as ``timeit`` does: other load on the machine only ever slows a run
     down, and every run simulates exactly the same thing)."""
-    if robots < 1 or seconds <= 0 or repeat < 1:
-        raise ValueError("robots and repeat must be at least 1, seconds positive")
+    _check_scenario(robots, seconds, repeat)
     best: tuple[float, float, float] | None = None
     for _ in range(repeat):
         run = _run_once(robots, seconds, layout, strategy, seed)
@@ -91,11 +90,15 @@ def profile_stack(
     seed: int = 1,
 ) -> pstats.Stats:
     """One run of the scenario under cProfile (slower than an unprofiled run)."""
-    if robots < 1 or seconds <= 0:
-        raise ValueError("robots must be at least 1, seconds positive")
+    _check_scenario(robots, seconds)
     profiler = cProfile.Profile()
     _run_once(robots, seconds, layout, strategy, seed, profiler)
     return pstats.Stats(profiler, stream=io.StringIO())
+
+
+def _check_scenario(robots: int, seconds: float, repeat: int = 1) -> None:
+    if robots < 1 or seconds <= 0 or repeat < 1:
+        raise ValueError("robots and repeat must be at least 1, seconds positive")
 
 
 def _run_once(

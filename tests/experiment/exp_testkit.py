@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 TINY = """
 name = "tiny"
@@ -17,6 +18,26 @@ team_sizes = [2]
 arenas = [8]
 layouts = ["open"]
 """
+
+
+def spec_data(iterations: int, seeds: int, changes: dict[str, Any]) -> dict[str, Any]:
+    """An experiment as parsed TOML: one label-at-meeting cell, 2 robots, open 8x8, with
+    ``changes`` over the top-level keys (these may replace iterations and seeds too)."""
+    data: dict[str, Any] = {
+        "iterations": iterations,
+        "seeds": seeds,
+        "grid": [
+            {
+                "strategies": ["label_at_meeting"],
+                "references": ["indexical"],
+                "team_sizes": [2],
+                "arenas": [8],
+                "layouts": ["open"],
+            }
+        ],
+    }
+    data.update(changes)
+    return data
 
 
 def write_tiny(directory: Path, iterations: int = 2, seeds: int = 2, give_up: float = 20.0) -> Path:

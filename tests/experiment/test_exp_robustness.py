@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from exp_testkit import hand_made_result, write_tiny
+from exp_testkit import hand_made_result, spec_data, write_tiny
 
 from sim.experiment import (
     BackendError,
@@ -37,21 +37,7 @@ from sim.experiment.report import claims
 
 
 def base(**changes: Any) -> dict[str, Any]:
-    data: dict[str, Any] = {
-        "iterations": 1,
-        "seeds": 1,
-        "grid": [
-            {
-                "strategies": ["label_at_meeting"],
-                "references": ["indexical"],
-                "team_sizes": [2],
-                "arenas": [8],
-                "layouts": ["open"],
-            }
-        ],
-    }
-    data.update(changes)
-    return data
+    return spec_data(1, 1, changes)
 
 
 # ------------------------------------------------------------ experiment files

@@ -6,26 +6,13 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from exp_testkit import spec_data
 
 from sim.experiment import CONTROL, SpecError, load_spec, parse_spec, preset_names
 
 
 def base(**changes: Any) -> dict[str, Any]:
-    data: dict[str, Any] = {
-        "iterations": 2,
-        "seeds": 2,
-        "grid": [
-            {
-                "strategies": ["label_at_meeting"],
-                "references": ["indexical"],
-                "team_sizes": [2],
-                "arenas": [8],
-                "layouts": ["open"],
-            }
-        ],
-    }
-    data.update(changes)
-    return data
+    return spec_data(2, 2, changes)
 
 
 def test_presets_ship_and_load() -> None:

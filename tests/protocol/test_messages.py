@@ -103,15 +103,13 @@ def test_missing_field_and_bad_json() -> None:
         parse_message(b"\xff\xfe")
 
 
+def _goal(ref: m.GoalReference) -> dict[str, Any]:
+    """A goal broadcast of `ref`, as JSON."""
+    return m.Goal(sender=1, receiver="*", conv="g", msg_id=1, in_reply_to=None, ref=ref).to_json()
+
+
 def test_symbolic_reference_needs_two_labels() -> None:
-    goal = m.Goal(
-        sender=1,
-        receiver="*",
-        conv="g",
-        msg_id=1,
-        in_reply_to=None,
-        ref=m.SymbolicRef(3, 3, 0.1, 1.0),
-    ).to_json()
+    goal = _goal(m.SymbolicRef(3, 3, 0.1, 1.0))
     with pytest.raises(MessageError) as info:
         parse_message(goal)
     assert info.value.field == "body.ref.p2"
@@ -127,14 +125,7 @@ def test_integral_floats_become_ints() -> None:
 def test_a_number_that_is_not_finite_makes_a_message_invalid(value: float) -> None:
     # NaN passes every minimum and maximum of the schema, so a symbolic reference with
     # a = NaN validated and put the goal nowhere (MSG-1)
-    goal = m.Goal(
-        sender=1,
-        receiver="*",
-        conv="g",
-        msg_id=1,
-        in_reply_to=None,
-        ref=m.SymbolicRef(3, 4, 0.5, 1.0),
-    ).to_json()
+    goal = _goal(m.SymbolicRef(3, 4, 0.5, 1.0))
     goal["body"]["ref"]["a"] = value
     for raw in (goal, json.dumps(goal)):  # Python's json writes and reads NaN, Infinity
         with pytest.raises(MessageError, match="not a finite number") as info:
