@@ -69,8 +69,12 @@ _ALL = [
     Case("LM-8.timeout", "a meeting ends within meeting_timeout"),
     Case("LX-6.shown", "THIS_IS_LOC names the LX-1 grounding with its current refcount"),
     Case("LX-9.timeout", "every waiting state of the location exchanger ends within its timer"),
+    Case(
+        "CR-2.nearer",
+        "A held within epsilon of P is the grounding at P, even with another grounding nearer",
+    ),
     Case("CR-3.none", "no conflict: the observer adopts A at P with c1+1, LOC_LABELLED"),
-    Case("CR-4.case1", "case 1 (place known under B) resolved as the table says"),
+    Case("CR-4.case1", "case 1 (place known under B) resolved as the table says, cB+1 if B wins"),
     Case("CR-5.case2", "case 2 (A known elsewhere) resolved as the table says"),
     Case("CR-6.tie", "ties go to the observer in every case"),
     Case("CR-7.case3_same", "case 3, same grounding: both take the higher count"),

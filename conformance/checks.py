@@ -521,6 +521,8 @@ class Checker:
         label, c1 = int(m["body"]["label"]), int(m["body"]["refcount"])
         outcome = observer_outcome(dict(before), label, c1, seen[1], self.params)
         cases = [CASE_OF_TABLE_CASE[outcome.case]]
+        if outcome.shadowed:
+            cases.append("CR-2.nearer")
         if outcome.comparison == "tie":
             cases.append("CR-6.tie")
         for c in cases:

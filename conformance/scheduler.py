@@ -16,7 +16,7 @@ Two scenarios, both driven by hypothesis data and both stepping agents only thro
   raises `ViolationFound` for any violation of an active case.
 - `convergence_test(config, sink)` is a `@given` test of clause CV-1: n agents hold
   one grounding at each of k places, every agent but a hub demonstrates each place to
-  the hub twice over, fault-free, and then all must agree.
+  the hub three times over (CV-1's bound), fault-free, and then all must agree.
 
 Failures shrink (hypothesis) to a short schedule; `ViolationFound` carries the
 violations and the rendered message trace of the failing run; hypothesis adds the
@@ -166,9 +166,11 @@ _REPLY_TYPES = [
 _TABLE_CELLS = [
     (case, cmp)
     for cmp in ("tie", "lower", "higher")
-    for case in ("case2", "case1", "case3_diff", "case3_same", "none")
+    for case in ("case2", "case1", "case3_diff", "case3_same", "none", "case3_nearer")
 ]
-"""Every (case, comparison) cell of the decision table the scheduler sets up."""
+"""Every (case, comparison) cell of the decision table the scheduler sets up;
+"case3_nearer" is case 3 with the same grounding where another of the observer's
+groundings lies nearer to P than A (CR-2)."""
 
 
 def _populations(max_agents: int) -> list[int]:
@@ -564,6 +566,10 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
             other = {"tie": c1, "higher": max(1, c1 - 1), "lower": c1 + 1}[cmp]
             if cmp == "higher" and c1 == 1:
                 c1 = 2
+            if case == "case3_nearer" and other == 1:
+                # both of the observer's groundings must outlive the other's insertion
+                # (KB-7 deletes count-1 groundings nearby)
+                c1, other = c1 + 1, other + 1
             place = (x + 0.8, y)
             elsewhere = (x + 0.8, y + 2.6)
             shown = self.c.create_grounding(d, *place, refcount=c1)
@@ -575,6 +581,21 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
                 self.c.create_grounding(o, *elsewhere, label=shown.label, refcount=other)
             if case == "case3_same":
                 self.c.create_grounding(o, *place, label=shown.label, refcount=other)
+            if case == "case3_nearer":
+                # B nearest to P, then A within epsilon of P but farther: A is still the
+                # one at P. B's label is named (a label o does not hold), since KB-6
+                # would refuse a fresh one next to A and a small label range may have
+                # no fresh one to spare.
+                eps = float(config.protocol["epsilon"])
+                held = {int(g["label"]) for g in self.c.refresh(o)} | {shown.label}
+                spare = next((b for b in range(low, high + 1) if b not in held), None)
+                if spare is not None:
+                    self.c.create_grounding(
+                        o, place[0] + 0.1 * eps, place[1], label=spare, refcount=other
+                    )
+                self.c.create_grounding(
+                    o, place[0] - 0.7 * eps, place[1], label=shown.label, refcount=other
+                )
             if not self.c.initiate(d, "location_exchanger", o):
                 self.move(o, x, y + 25.0)
                 self.settle()  # d was busy: let it finish, then offer again
@@ -611,6 +632,11 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
             self.c.tick(0.1)
 
     return ChaosWorld
+
+
+CV1_ROUNDS = 3
+"""Rounds of demonstrations to the hub that CV-1 says reach full consistency: the
+second gives every agent the hub's label, the third its refcount."""
 
 
 def _label_range(config: RunConfig) -> tuple[int, int]:
@@ -657,7 +683,7 @@ def convergence_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject],
             reported = _raise_new(checker, config, reported, sink)
             gap = float(config.protocol["cooldown"]) + 1.0
             for p in places:
-                for _ in range(2):
+                for _ in range(CV1_ROUNDS):
                     for d in ids:
                         if d == hub:
                             continue
@@ -692,7 +718,7 @@ def convergence_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject],
                     checker.violation(
                         "CV-1.converge",
                         None,
-                        f"after 2 x {n - 1} fault-free demonstrations of the place "
+                        f"after {CV1_ROUNDS} x {n - 1} fault-free demonstrations of the place "
                         f"({p[0]:.1f}, {p[1]:.1f}) to hub A{hub}, the agents hold "
                         f"(label, refcount) there: {held}",
                     )

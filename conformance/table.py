@@ -1,11 +1,12 @@
 """What the decision table (spec/decision_table.yaml) says must happen, for the checks.
 
 The suite's own interpreter of the table, independent of any agent: `observer_outcome`
-classifies a demonstration from the observer's knowledge base before THIS_IS_LOC (CR-2,
-with the same-place rule KB-5), picks the row and applies its observer operations
-(with the flooding guard KB-7 on `ground`), giving the knowledge base the observer must
-hold afterwards and the reply it must send. `demonstrator_outcome` does the same for
-the demonstrator's section (CR-9). Knowledge bases are `{label: (x, y, refcount)}`.
+classifies a demonstration from the observer's knowledge base before THIS_IS_LOC (CR-2:
+A held within epsilon of P first, then the same-place rule KB-5), picks the row and
+applies its observer operations (with the flooding guard KB-7 on `ground`), giving the
+knowledge base the observer must hold afterwards and the reply it must send.
+`demonstrator_outcome` does the same for the demonstrator's section (CR-9). Knowledge
+bases are `{label: (x, y, refcount)}`.
 """
 
 from __future__ import annotations
@@ -39,6 +40,8 @@ class Outcome:
     clause: str
     reply: dict[str, Any]
     kb: KB
+    shadowed: bool = False
+    """Case 3, same grounding, with another grounding nearer to P than A (CR-2)."""
 
 
 @cache
@@ -47,21 +50,25 @@ def _table() -> dict[str, Any]:
     return table
 
 
+def _dist(entry: tuple[float, float, int], p: tuple[float, float]) -> float:
+    return math.hypot(entry[0] - p[0], entry[1] - p[1])
+
+
 def _at(kb: KB, p: tuple[float, float], epsilon: float) -> int | None:
     """The label of the grounding at P (KB-5): nearest within epsilon, ties smaller label."""
     best: tuple[float, int] | None = None
-    for label, (x, y, _) in kb.items():
-        d = math.hypot(x - p[0], y - p[1])
+    for label, entry in kb.items():
+        d = _dist(entry, p)
         if d <= epsilon and (best is None or (d, label) < best):
             best = (d, label)
     return None if best is None else best[1]
 
 
 def _count(expr: str, terms: Mapping[str, int | None]) -> int:
-    if expr == "c1+1":
-        c1 = terms["c1"]
-        assert c1 is not None
-        return c1 + 1
+    if expr in ("c1+1", "cB+1"):
+        base = terms[expr[:2]]
+        assert base is not None
+        return base + 1
     if expr == "max(c1,cA)":
         c1, ca = terms["c1"], terms["cA"]
         assert c1 is not None and ca is not None
@@ -88,8 +95,10 @@ def observer_outcome(
 ) -> Outcome:
     """The observer's row for THIS_IS_LOC(label, c1) shown at P, and the KB it leaves."""
     eps, flood = float(params["epsilon"]), float(params["flood_radius"])
-    b = _at(kb, p, eps)
     held = label in kb
+    # CR-2: a grounding of A within epsilon of P is the one at P, whatever lies nearer
+    nearest = _at(kb, p, eps)
+    b = label if held and _dist(kb[label], p) <= eps else nearest
     if b is None:
         case = "case2" if held else "none"
     elif b == label:
@@ -130,7 +139,8 @@ def observer_outcome(
     reply: dict[str, Any] = {"type": r["type"], "label": labels[r["label"]]}
     if "refcount" in r:
         reply["refcount"] = _count(r["refcount"], terms)
-    return Outcome(row["id"], case, comparison, spec["clause"], reply, after)
+    shadowed = case == "case3_same" and nearest != label
+    return Outcome(row["id"], case, comparison, spec["clause"], reply, after, shadowed)
 
 
 def demonstrator_outcome(

@@ -6,8 +6,10 @@
 #   A    the demonstrated label (THIS_IS_LOC.label)
 #   c1   the demonstrator's refcount for A (THIS_IS_LOC.refcount)
 #   P    the demonstrated place: where the observer perceives the demonstrator (LX-7)
-#   B    the label of the observer's grounding at P, if any: of the observer's
-#        groundings within epsilon of P (KB-5), the nearest; ties to the smaller label
+#   B    the label of the observer's grounding at P, if any (CR-2): A itself when
+#        the observer holds A within epsilon of P, even if another of its groundings
+#        lies nearer to P; otherwise, of the observer's groundings within epsilon of
+#        P (KB-5), the nearest, ties to the smaller label
 #   cB   the observer's refcount for B
 #   Q    where the observer holds A, if it does
 #   cA   the observer's refcount for A
@@ -15,12 +17,13 @@
 #   none          no grounding at P, A not held
 #   case1         grounding B at P (B != A), A not held
 #   case2         no grounding at P, A held at Q (Q not within epsilon of P)
-#   case3_same    the grounding at P is A itself (B == A)
-#   case3_diff    grounding B at P (B != A), and A held at Q elsewhere
+#   case3_same    the grounding at P is A itself (B == A): A is held within epsilon
+#                 of P, whatever else the observer holds there
+#   case3_diff    grounding B at P (B != A), and A held at Q, not within epsilon of P
 # The comparison is c1 against the count named in `compare` of the case:
 #   higher (c1 greater), lower (c1 smaller), tie (equal). Ties go to the observer
 #   (CR-6), as the seed paper rules for case 1.
-# Count expressions: c1, cA, cB, "c1+1", "max(c1,cA)"; in the demonstrator section
+# Count expressions: c1, cA, cB, "c1+1", "cB+1", "max(c1,cA)"; in the demonstrator section
 # also c (the refcount carried by LOC_OVERRIDE).
 # Observer operations, applied in order:
 #   drop: X                   delete the observer's grounding of label X
@@ -55,15 +58,15 @@ rows:
   - id: CR.C1.LOWER
     case: case1
     comparison: lower
-    reply: {type: LOC_OVERRIDE, label: B, refcount: cB}
-    observer: []
-    demonstrator: [{relabel: {from: A, to: B, count: cB}}]
+    reply: {type: LOC_OVERRIDE, label: B, refcount: "cB+1"}
+    observer: [{set_count: {label: B, count: "cB+1"}}]
+    demonstrator: [{relabel: {from: A, to: B, count: "cB+1"}}]
   - id: CR.C1.TIE
     case: case1
     comparison: tie
-    reply: {type: LOC_OVERRIDE, label: B, refcount: cB}
-    observer: []
-    demonstrator: [{relabel: {from: A, to: B, count: cB}}]
+    reply: {type: LOC_OVERRIDE, label: B, refcount: "cB+1"}
+    observer: [{set_count: {label: B, count: "cB+1"}}]
+    demonstrator: [{relabel: {from: A, to: B, count: "cB+1"}}]
   - id: CR.C2.HIGHER
     case: case2
     comparison: higher

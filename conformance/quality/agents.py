@@ -29,6 +29,7 @@ __all__ = [
     "answers_duplicates",
     "answers_own_messages",
     "case2_not_recognised",
+    "case3_by_nearest",
     "counts_not_incremented",
     "crossing_never_yields",
     "declines_never",
@@ -106,6 +107,32 @@ def case2_not_recognised(agent_id: int, rng: np.random.Generator, params: Mappin
             case, comparison, terms = original(store, label, c1, place)
             if case == "case2":
                 return "none", "any", terms
+            return case, comparison, terms
+
+        return [(resolution, "classify", classify)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def case3_by_nearest(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The observer takes the grounding nearest to P as the one at P even when it holds
+    the demonstrated label A within epsilon of P (CR-2): a shared grounding is then read
+    as case 3 with different groundings, and a count not higher gets LOC_FORGET."""
+
+    def patches() -> list[Patch]:
+        import dataclasses
+
+        from refagent.protocol import resolution
+
+        original = resolution.classify
+
+        def classify(store: Any, label: int, c1: int, place: Any) -> Any:
+            case, comparison, terms = original(store, label, c1, place)
+            nearest = store.at(*place)
+            if case == "case3_same" and nearest is not None and nearest.label != label:
+                # case 3 compares c1 with cA either way, so the comparison stands
+                shadowed = dataclasses.replace(terms, B=nearest.label, cB=nearest.refcount)
+                return "case3_diff", comparison, shadowed
             return case, comparison, terms
 
         return [(resolution, "classify", classify)]

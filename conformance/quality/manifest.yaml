@@ -8,6 +8,11 @@ agents:
     breaks: CR-5
     catches: [CR-5.case2]
     description: the observer treats case 2 (label known elsewhere) as no conflict
+  - name: case3_by_nearest
+    factory: conformance.quality.agents:case3_by_nearest
+    breaks: CR-2
+    catches: [CR-2.nearer]
+    description: the grounding nearest to P is taken as the one at P even when A is held within epsilon of P, so a shared grounding gets LOC_FORGET
   - name: ties_to_demonstrator
     factory: conformance.quality.agents:ties_to_demonstrator
     breaks: CR-6

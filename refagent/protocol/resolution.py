@@ -15,7 +15,7 @@ from typing import Any, Literal
 
 import groundspec
 
-from .store import GroundingStore
+from .store import Grounding, GroundingStore
 
 __all__ = [
     "Case",
@@ -66,6 +66,9 @@ class _Terms:
         values = {"c1": self.c1, "cA": self.cA, "cB": self.cB, "c": self.c}
         if expr == "c1+1":
             return self.c1 + 1
+        if expr == "cB+1":
+            assert self.cB is not None
+            return self.cB + 1
         if expr == "max(c1,cA)":
             assert self.cA is not None
             return max(self.c1, self.cA)
@@ -91,8 +94,13 @@ def classify(
     store: GroundingStore, label: int, c1: int, place: tuple[float, float]
 ) -> tuple[Case, Comparison, _Terms]:
     """Which case of the table holds for the observer `store` (CR-2), and the comparison."""
-    here = store.at(*place)
     held = store.get(label)
+    # CR-2: the observer's grounding of A within epsilon of P is the one at P (case 3,
+    # same grounding), even when another of its groundings lies nearer to P
+    if held is not None and held.distance_to(*place) <= store.params.epsilon:
+        here: Grounding | None = held
+    else:
+        here = store.at(*place)
     terms = _Terms(
         A=label,
         c1=c1,

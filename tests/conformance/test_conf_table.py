@@ -21,8 +21,22 @@ FAR = (4.0, 1.0)
             {5: (*P, 2)},
             2,
             "CR.C1.TIE",
-            {"type": "LOC_OVERRIDE", "label": 5, "refcount": 2},
-            {5: (*P, 2)},
+            {"type": "LOC_OVERRIDE", "label": 5, "refcount": 3},
+            {5: (*P, 3)},
+        ),
+        (
+            {5: (*P, 4)},
+            2,
+            "CR.C1.LOWER",
+            {"type": "LOC_OVERRIDE", "label": 5, "refcount": 5},
+            {5: (*P, 5)},
+        ),
+        (  # CR-2: 7 held 0.3 m from P is the grounding at P, though 5 lies nearer
+            {5: (P[0] + 0.05, P[1], 2), 7: (P[0] - 0.3, P[1], 3)},
+            2,
+            "CR.C3S.LOWER",
+            {"type": "LOC_OVERRIDE", "label": 7, "refcount": 3},
+            {5: (P[0] + 0.05, P[1], 2), 7: (P[0] - 0.3, P[1], 3)},
         ),
         ({7: (*FAR, 1)}, 2, "CR.C2.HIGHER", {"type": "LOC_LABELLED", "label": 7}, {7: (*P, 3)}),
         ({7: (*FAR, 2)}, 2, "CR.C2.TIE", {"type": "LOC_FORGET", "label": 7}, {7: (*FAR, 2)}),
@@ -47,6 +61,14 @@ def test_observer_rows(kb, c1, row, reply, after) -> None:  # type: ignore[no-un
     assert outcome.row == row
     assert outcome.reply == reply
     assert outcome.kb == after
+
+
+def test_a_shadowed_case_3_is_flagged_for_its_case() -> None:
+    """The checker counts CR-2.nearer only when another grounding is nearer than A."""
+    near = observer_outcome({5: (P[0] + 0.05, P[1], 2), 7: (P[0] - 0.3, P[1], 3)}, 7, 3, P, PARAMS)
+    alone = observer_outcome({7: (P[0] - 0.3, P[1], 3)}, 7, 3, P, PARAMS)
+    assert near.shadowed and not alone.shadowed
+    assert near.case == alone.case == "case3_same"
 
 
 def test_the_flooding_guard_applies_to_an_adoption() -> None:

@@ -360,3 +360,28 @@ def test_every_conflict_case_end_to_end() -> None:
             assert same_world_grounding(bus, 1, 2, tol=0.5)
         assert all(g[3] >= 1 for g in held.values())
     assert seen == {"CR.NONE", "CR.C1.HIGHER", "CR.C2.HIGHER", "CR.C3S.LOWER", "CR.C3D.HIGHER"}
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10**6), st.integers(1, 6), st.integers(1, 6))
+def test_a_grounding_both_hold_survives_a_nearer_grounding(seed: int, c1: int, ca: int) -> None:
+    """CR-2 in random frames: the observer holds the demonstrated label 0.35 m from where
+    the demonstrator stops and another grounding nearer to it. The demonstration is case
+    3 with the same grounding whatever the counts: nobody forgets label 10, both end with
+    max(c1, cA), and the nearer grounding stays."""
+    bus = make_bus([(0.0, 0.0), (4.0, 0.0)], seed, {"strategy": "none"})
+    demo = bus.own_point(1, 2.0, 0.0)
+    bus.hook(1, {"hook": "create_grounding", "x": demo[0], "y": demo[1], "label": 10,
+                 "refcount": c1})  # fmt: skip
+    nearer = bus.own_point(2, 2.05, 0.0)
+    bus.hook(2, {"hook": "create_grounding", "x": nearer[0], "y": nearer[1], "label": 20,
+                 "refcount": 2})  # fmt: skip
+    held = bus.own_point(2, 2.0, 0.35)
+    bus.hook(2, {"hook": "create_grounding", "x": held[0], "y": held[1], "label": 10,
+                 "refcount": ca})  # fmt: skip
+    bus.run(30.0)
+    resolved = [e for e in agent(bus, 2).events if isinstance(e, Resolved)]
+    assert resolved and resolved[0].resolution.case == "case3_same"
+    count = max(c1, ca)
+    assert {g[0]: g[3] for g in bus.world_groundings(1)} == {10: count}
+    assert {g[0]: g[3] for g in bus.world_groundings(2)} == {10: count, 20: 2}

@@ -56,23 +56,25 @@ CASES = [
         {A: (*R1_AT, 4)},
         {A: (0.0, 0.0, 4)},
     ),
+    # case 1 won by the observer: the demonstrator now employs B too, so both count it
+    # (CR-4: cB+1 on both sides, as LOC_LABELLED's c1+1 when the demonstrator wins)
     (
         "CR.C1.LOWER",
         {A: (*R1_AT, 3), 20: (-9.0, 9.0, 2)},
         {20: (0.3, 0.0, 5)},
         3,
-        ("LOC_OVERRIDE", 20, 5),
-        {20: (*R1_AT, 5)},
-        {20: (0.3, 0.0, 5)},
+        ("LOC_OVERRIDE", 20, 6),
+        {20: (*R1_AT, 6)},
+        {20: (0.3, 0.0, 6)},
     ),
     (
         "CR.C1.TIE",
         {A: (*R1_AT, 2)},
         {20: (-0.4, 0.2, 2)},
         2,
-        ("LOC_OVERRIDE", 20, 2),
-        {20: (*R1_AT, 2)},
-        {20: (-0.4, 0.2, 2)},
+        ("LOC_OVERRIDE", 20, 3),
+        {20: (*R1_AT, 3)},
+        {20: (-0.4, 0.2, 3)},
     ),
     (
         "CR.C2.HIGHER",
@@ -194,3 +196,23 @@ def test_nearest_grounding_within_epsilon_is_the_one_at_the_place() -> None:
     res, _, s2 = _run({A: (*R1_AT, 5)}, {20: (0.4, 0.0, 2), 21: (-0.2, 0.0, 2)}, 5)
     assert res.row == "CR.C1.HIGHER"
     assert s2 == {A: (0.0, 0.0, 6), 20: (0.4, 0.0, 2)}
+
+
+@pytest.mark.parametrize(("c1", "row", "count"), [(2, "CR.C3S.LOWER", 3), (3, "CR.C3S.TIE", 3),
+                                                  (4, "CR.C3S.HIGHER", 4)])  # fmt: skip
+def test_label_held_near_the_place_is_the_grounding_there(c1: int, row: str, count: int) -> None:
+    """CR-2: R2 holds A 0.4 m from P and another grounding 0.1 m from it. A is the one at P
+    (case 3, same grounding), not the nearer one: R2 never tells R1 to forget a grounding
+    both hold at the place shown, and its other grounding is left alone."""
+    res, s1, s2 = _run({A: (*R1_AT, c1)}, {A: (0.4, 0.0, 3), 20: (0.1, 0.0, 2)}, c1)
+    assert (res.row, res.case) == (row, "case3_same")
+    assert (res.reply_type, res.reply_label, res.reply_refcount) == ("LOC_OVERRIDE", A, count)
+    assert s1 == {A: (*R1_AT, count)}
+    assert s2 == {A: (0.4, 0.0, count), 20: (0.1, 0.0, 2)}
+
+
+def test_label_held_beyond_epsilon_leaves_the_nearest_rule() -> None:
+    """CR-2's rule applies only within epsilon: A held 0.51 m away is held elsewhere (Q),
+    so a grounding at P makes it case 3 with different groundings."""
+    res, _, _ = _run({A: (*R1_AT, 2)}, {A: (0.51, 0.0, 3), 20: (0.1, 0.0, 2)}, 2)
+    assert (res.row, res.reply_type) == ("CR.C3D.LOWER", "LOC_FORGET")

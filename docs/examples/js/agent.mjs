@@ -303,8 +303,8 @@ const CASES = {
 const ROWS = [
   { id: 'CR.NONE', case: 'none', cmp: 'any', reply: ['LOC_LABELLED', 'A'], ops: [['ground', 'A', 'c1+1']] },
   { id: 'CR.C1.HIGHER', case: 'case1', cmp: 'higher', reply: ['LOC_LABELLED', 'A'], ops: [['drop', 'B'], ['ground', 'A', 'c1+1']] },
-  { id: 'CR.C1.LOWER', case: 'case1', cmp: 'lower', reply: ['LOC_OVERRIDE', 'B', 'cB'], ops: [] },
-  { id: 'CR.C1.TIE', case: 'case1', cmp: 'tie', reply: ['LOC_OVERRIDE', 'B', 'cB'], ops: [] },
+  { id: 'CR.C1.LOWER', case: 'case1', cmp: 'lower', reply: ['LOC_OVERRIDE', 'B', 'cB+1'], ops: [['set_count', 'B', 'cB+1']] },
+  { id: 'CR.C1.TIE', case: 'case1', cmp: 'tie', reply: ['LOC_OVERRIDE', 'B', 'cB+1'], ops: [['set_count', 'B', 'cB+1']] },
   { id: 'CR.C2.HIGHER', case: 'case2', cmp: 'higher', reply: ['LOC_LABELLED', 'A'], ops: [['drop', 'A'], ['ground', 'A', 'c1+1']] },
   { id: 'CR.C2.LOWER', case: 'case2', cmp: 'lower', reply: ['LOC_FORGET', 'A'], ops: [] },
   { id: 'CR.C2.TIE', case: 'case2', cmp: 'tie', reply: ['LOC_FORGET', 'A'], ops: [] },
@@ -316,13 +316,14 @@ const ROWS = [
   { id: 'CR.C3D.TIE', case: 'case3_diff', cmp: 'tie', reply: ['LOC_FORGET', 'A'], ops: [] },
 ];
 
-// Count expressions of the table: c1, cA, cB, "c1+1", "max(c1,cA)".
+// Count expressions of the table: c1, cA, cB, "c1+1", "cB+1", "max(c1,cA)".
 function countOf(expr, terms) {
   switch (expr) {
     case 'c1': return terms.c1;
     case 'cA': return terms.cA;
     case 'cB': return terms.cB;
     case 'c1+1': return Math.min(terms.c1 + 1, REFCOUNT_MAX);
+    case 'cB+1': return Math.min(terms.cB + 1, REFCOUNT_MAX);
     case 'max(c1,cA)': return Math.max(terms.c1, terms.cA);
     default: throw new Error(`unknown count expression ${expr}`);
   }
@@ -889,8 +890,10 @@ export class Agent {
   // kb:resolve_demonstration (CR-1 .. CR-8): classify, compare, apply the row, choose the
   // reply.
   resolveDemonstration(A, c1, px, py) {
-    const atP = this.kb.at(px, py); // CR-2, KB-5
     const heldA = this.kb.get(A);
+    // CR-2: A held within epsilon of P is the grounding at P, even if another is nearer
+    const atP = heldA && dist(heldA.x, heldA.y, px, py) <= this.p.epsilon
+      ? heldA : this.kb.at(px, py); // KB-5
     const terms = { c1, cA: heldA ? heldA.refcount : null, cB: atP ? atP.refcount : null };
     const B = atP ? atP.label : null;
     let kase;
