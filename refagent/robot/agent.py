@@ -202,14 +202,15 @@ class RobotAgent:
                     self.core.broadcast_goal((marker.x, marker.y), self.config.reference, now)
 
     def _worth_telling(self, x: float, y: float) -> bool:
-        """Whether to announce the goal (GR-1 is a SHOULD): an indexical reference is sent
-        only when a grounding lies within tell_radius of the goal. It names that
-        grounding's place, and a hint that points metres from the goal costs the robots
-        it draws there more than their own search would (measured: told robots took
-        longer than the same robots untold when every hint was sent)."""
-        if self.config.reference != "indexical":
-            return True
+        """Whether to announce the goal (GR-1 is a SHOULD). By default always, as in the
+        seed paper: the finder broadcasts the label of its grounding nearest the goal,
+        wherever that lies. With `tell_radius` set, an indexical reference is sent only
+        when a grounding lies within that distance of the goal: the reference names the
+        grounding's place, and a hint that points metres from the goal can cost the
+        robots it draws there more than their own search would."""
         radius = self.config.tell_radius
+        if self.config.reference != "indexical" or radius is None:
+            return True
         return any(math.hypot(g.x - x, g.y - y) <= radius for g in self.store)
 
     def _make_grounding(self, x: float, y: float, how: str) -> None:

@@ -56,9 +56,12 @@ class RobotConfig:
         goal_search_radius: within this distance of a told goal the robot has arrived
             and starts searching around it, m.
         goal_search_time: seconds the search around a told goal may last.
-        tell_radius: a finder sends an indexical reference only when it holds a
-            grounding within this distance of the goal, m (GR-1; a symbolic reference,
-            which locates the goal itself, is always sent).
+        tell_radius: None (the default, the seed paper's rule): a finder always
+            broadcasts its indexical reference, the label of its grounding nearest the
+            goal, wherever that grounding lies. A distance in m: it sends an indexical
+            reference only when that grounding lies within this distance of the goal
+            (GR-1 allows the silence; a symbolic reference, which locates the goal
+            itself, is always sent).
         stuck_time: a robot that has not moved 0.2 m in this many seconds while heading
             somewhere gives that place up, s.
         replan_period: seconds between checks of the current path and exploration target.
@@ -88,7 +91,7 @@ class RobotConfig:
     goal_sight: float = 1.0
     goal_search_radius: float = 2.0
     goal_search_time: float = 300.0
-    tell_radius: float = 1.5
+    tell_radius: float | None = None
     stuck_time: float = 8.0
     replan_period: float = 3.0
     map_period: float = 0.5
@@ -113,6 +116,17 @@ class RobotConfig:
                     raise RobotConfigError(f"{f.name} must be a number, got {value!r}")
                 if not math.isfinite(value) or value < 0:
                     raise RobotConfigError(f"{f.name} must be finite and >= 0, got {value!r}")
+        radius = self.tell_radius
+        if radius is not None and (
+            isinstance(radius, bool)
+            or not isinstance(radius, int | float)
+            or not math.isfinite(radius)
+            or radius < 0
+        ):
+            raise RobotConfigError(
+                f"tell_radius must be a finite number >= 0 (m), or absent for the paper's "
+                f"rule (always tell), got {radius!r}"
+            )
         if not 0.0 <= self.entropy_threshold <= 1.0:
             raise RobotConfigError("entropy_threshold must lie in [0, 1]")
         if not 0.0 <= self.entropy_min_known_share <= 1.0:

@@ -6,7 +6,9 @@
 - ``store``: the run's SQLite database, crash-safe and resumable.
 - ``execute``: local processes or a Dask cluster, with progress bars.
 - ``analysis``: from a store to per-trial, per-cell and grouped measures.
+- ``claims``: the paper's claims, each held, not held or inconclusive on a run.
 - ``report``: figures (PNG, SVG) and a Markdown/HTML page.
+- ``results``: the docs' results page, drawn from a run's small stored summary.
 - ``bench``: wall time of one trial, or of a whole preset.
 
 Run ``python -m sim.experiment run quick``; see ``sim.experiment.__main__``.

@@ -77,6 +77,25 @@ def _report(run_dir: Path, out_dir: Path | None = None) -> int:
     return 0
 
 
+def _results(run_dir: Path | None, summary: Path | None, out: Path | None) -> int:
+    from .results import DOCS_RESULTS, SUMMARY, ResultsError, write_results, write_summary
+
+    if (run_dir is None) == (summary is None):
+        print("error: give a run directory or --summary FILE (one of them)", file=sys.stderr)
+        return 2
+    out = out or DOCS_RESULTS
+    try:
+        if run_dir is not None:
+            summary = write_summary(run_dir, out)
+        assert summary is not None
+        page = write_results(summary, out)
+    except (ResultsError, StoreError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"results page: {page} (summary: {out / SUMMARY if run_dir else summary})")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m sim.experiment", description="The experiment runner."
@@ -93,6 +112,16 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("run_dir", type=Path)
     rep.add_argument("--out", type=Path, default=None,
                      help="where to write the report (RUN_DIR/report)")  # fmt: skip
+    res = sub.add_parser(
+        "results",
+        help="write the docs' results page from a finished run (or redraw it from its summary)",
+    )
+    res.add_argument("run_dir", type=Path, nargs="?", default=None,
+                     help="a finished run (normally of the claims preset)")  # fmt: skip
+    res.add_argument("--summary", type=Path, default=None,
+                     help="redraw from this summary.json instead of a run")  # fmt: skip
+    res.add_argument("--out", type=Path, default=None,
+                     help="where the page goes (docs/results of this checkout)")  # fmt: skip
     bench = sub.add_parser("bench", help="time trials on one core")
     bench.add_argument("rest", nargs=argparse.REMAINDER)
     args = parser.parse_args(argv)
@@ -103,6 +132,8 @@ def main(argv: list[str] | None = None) -> int:
         return bench_main(args.rest)
     if args.command == "report":
         return _report(args.run_dir, args.out)
+    if args.command == "results":
+        return _results(args.run_dir, args.summary, args.out)
 
     from .execute import BackendError, run_experiment
 

@@ -13,7 +13,7 @@ import json
 import math
 from collections import defaultdict
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from .metrics import (
@@ -27,13 +27,21 @@ from .metrics import (
 from .spec import Cell
 from .store import ResultStore
 
-__all__ = ["Analysis", "CellSummary", "TrialSummary", "analyse", "cell_of"]
+__all__ = [
+    "Analysis",
+    "CellSummary",
+    "TrialSummary",
+    "analyse",
+    "analysis_from_summary",
+    "assemble",
+    "cell_of",
+    "summary_document",
+]
 
 
 def cell_of(key: str) -> Cell:
-    """The Cell of a stored cell key (``strategy/reference/team/arena/layout``)."""
-    strategy, reference, team, arena, layout = key.split("/")
-    return Cell(strategy, reference, int(team), int(arena), layout)
+    """The Cell of a stored cell key (``strategy/reference/team/arena/layout[/variant]``)."""
+    return Cell.from_key(key)
 
 
 @dataclass
@@ -80,13 +88,20 @@ class Analysis:
     cells: dict[Cell, CellSummary]
 
     def treatment_cells(self) -> list[Cell]:
-        return sorted(c for c in self.cells if not c.is_control)
+        """The treatment cells of the base robot: what the paper's figures and claims
+        are about (a variant's cells are compared with these, `variant_cells`)."""
+        return sorted(c for c in self.cells if not c.is_control and not c.variant)
 
-    def group(
+    def variant_cells(self) -> list[Cell]:
+        """The cells of robot variants (``[variants]`` of the experiment file)."""
+        return sorted(c for c in self.cells if c.variant)
+
+    def per_seed(
         self, measure: str, cells: Iterable[Cell], team: int | None = None
-    ) -> Interval:
-        """A measure averaged over ``cells`` per seed, then a CI over seeds."""
-        per_seed: dict[int, list[float]] = defaultdict(list)
+    ) -> dict[int, float]:
+        """A measure averaged over ``cells`` (those of ``team`` robots, if given) for
+        each seed that has a finite value; seeds in ascending order."""
+        values: dict[int, list[float]] = defaultdict(list)
         for cell in cells:
             if team is not None and cell.team_size != team:
                 continue
@@ -96,8 +111,29 @@ class Analysis:
             for t in summary.trials:
                 value = float(getattr(t, measure))
                 if math.isfinite(value):
-                    per_seed[t.seed].append(value)
-        return confidence_interval(sum(v) / len(v) for v in per_seed.values() if v)
+                    values[t.seed].append(value)
+        return {seed: sum(v) / len(v) for seed, v in sorted(values.items())}
+
+    def group(
+        self, measure: str, cells: Iterable[Cell], team: int | None = None
+    ) -> Interval:
+        """A measure averaged over ``cells`` per seed, then a CI over seeds."""
+        return confidence_interval(self.per_seed(measure, cells, team).values())
+
+    def difference(
+        self,
+        measure: str,
+        cells: Iterable[Cell],
+        others: Iterable[Cell],
+        team: int | None = None,
+        other_team: int | None = None,
+    ) -> Interval:
+        """The paired difference ``cells - others`` of a measure: per seed (over the
+        seeds both have), then a CI over seeds. The arms of one seed share their start
+        poses and goals, so the pairing removes what the seed alone decides."""
+        mine = self.per_seed(measure, cells, team)
+        theirs = self.per_seed(measure, others, team if other_team is None else other_team)
+        return confidence_interval(mine[s] - theirs[s] for s in mine if s in theirs)
 
 
 def analyse(store: ResultStore) -> Analysis:
@@ -151,6 +187,14 @@ def analyse(store: ResultStore) -> Analysis:
             curve=[mean_time(by_iter[i]) for i in sorted(by_iter)],
             wall_seconds=t["wall_seconds"],
         )
+    return assemble(store.meta(), trials)
+
+
+def assemble(meta: dict[str, str], trials: dict[str, TrialSummary]) -> Analysis:
+    """An Analysis from per-trial summaries: each treatment trial paired with its
+    seed's control (improvement, per-iteration improvement), then the cells' intervals.
+    `analyse` reads the summaries from a store; `summary_document` and
+    `analysis_from_summary` carry them through a small JSON document instead."""
     by_cell: dict[Cell, list[TrialSummary]] = defaultdict(list)
     for summary in trials.values():
         by_cell[summary.cell].append(summary)
@@ -178,7 +222,37 @@ def analyse(store: ResultStore) -> Analysis:
             confidence_interval(s.mean_time for s in group),
             confidence_interval(c.mean_time for c in controls if c is not None),
         )
-    return Analysis(store.meta(), trials, cells)
+    return Analysis(dict(meta), trials, cells)
+
+
+_DERIVED = ("improvement", "curve_improvement")
+"""TrialSummary fields that `assemble` computes from the pairing, so a summary
+document leaves them out."""
+
+
+def summary_document(data: Analysis) -> dict[str, Any]:
+    """The per-trial summaries of an Analysis and its run's meta, as plain JSON data:
+    all that the claims, the tables and the figures other than the maps need."""
+    rows = []
+    for tid in sorted(data.trials):
+        row = {k: v for k, v in asdict(data.trials[tid]).items() if k not in _DERIVED}
+        row["cell"] = data.trials[tid].cell.key
+        rows.append(row)
+    return {"meta": dict(sorted(data.meta.items())), "trials": rows}
+
+
+def analysis_from_summary(document: dict[str, Any]) -> Analysis:
+    """The Analysis of a `summary_document`: the same numbers as from the store."""
+    names = {f.name for f in fields(TrialSummary)} - set(_DERIVED)
+    trials = {}
+    for row in document["trials"]:
+        missing = sorted(names - set(row))
+        if missing:
+            raise ValueError(f"summary trial {row.get('trial_id')!r} lacks {missing}")
+        values = {k: row[k] for k in names}
+        values["cell"] = Cell.from_key(row["cell"])
+        trials[row["trial_id"]] = TrialSummary(**values)
+    return assemble(dict(document["meta"]), trials)
 
 
 

@@ -297,7 +297,7 @@ def _drive(
     console: Console,
 ) -> None:
     def task_of(key: TrialKey) -> TrialTask:
-        return TrialTask(key, spec.iterations, dict(spec.robot), dict(spec.world))
+        return TrialTask(key, spec.iterations, spec.robot_for(key.cell), dict(spec.world))
 
     running: dict[str, tuple[TrialKey, Handle]] = {
         k.trial_id: (k, backend.submit(task_of(k))) for k in pending

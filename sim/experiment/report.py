@@ -13,17 +13,18 @@ Figures, in kind as the paper's (section 14.5), one set per arena size in the ru
 
 Bars show the mean over seeds with a 95 % CI (no bar: no data; no whisker: one seed).
 The page ``report.md`` (and ``report.html``) holds the tables, the CIs and the paper's
-claims (the digest's "result shape") marked held, not held or not tested by this run.
+claims (the digest's "result shape") marked held, not held, inconclusive or not tested
+by this run (``claims.py`` says how), and each robot variant's cells beside their base
+cells (the figures and claims use the base cells only).
 """
 
 from __future__ import annotations
 
 import html
-import itertools
 import json
 import math
 import zlib
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -40,14 +41,12 @@ from sim.layout import load_layout
 from sim.render import label_colour
 
 from .analysis import Analysis, analyse
-from .metrics import Interval
+from .claims import ABOUT_EQUAL, Claim, claims
+from .claims import fmt_interval as _iv
 from .spec import TREATMENT_STRATEGIES, Cell
 from .store import ResultStore
 
-__all__ = ["ABOUT_EQUAL", "Claim", "claims", "write_report"]
-
-ABOUT_EQUAL = 5.0
-"""Improvements within this many percentage points count as "about equal" / "flat"."""
+__all__ = ["ABOUT_EQUAL", "Claim", "claims", "paper_figures", "variant_rows", "write_report"]
 
 _NAMES = {
     "label_at_meeting": "label-at-meeting",
@@ -61,7 +60,6 @@ _COLOURS = {
     "environment_feature": "#2ca02c",
     "none": "#7f7f7f",
 }
-Claim = tuple[str, str, str]  # (claim, verdict, evidence)
 
 
 def write_report(run_dir: str | Path, out_dir: str | Path | None = None) -> Path:
@@ -83,9 +81,15 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None) -> Path
 # ------------------------------------------------------------------- figures
 
 
+# the same figure gives the same file: no date in the metadata, fixed SVG ids (the
+# results page's figures are kept in the repository and redrawn by a test)
+plt.rcParams["svg.hashsalt"] = "groundcomm"
+_NO_DATE = {"png": {"Software": None}, "svg": {"Date": None}}
+
+
 def _save(fig: Any, out: Path, name: str) -> str:
     for ext in ("png", "svg"):
-        fig.savefig(out / f"{name}.{ext}", dpi=110, bbox_inches="tight")
+        fig.savefig(out / f"{name}.{ext}", dpi=110, bbox_inches="tight", metadata=_NO_DATE[ext])
     plt.close(fig)
     return f"{name}.png"
 
@@ -132,6 +136,16 @@ def _bars(
 
 
 def _figures(data: Analysis, store: ResultStore, out: Path) -> dict[str, str]:
+    figs = paper_figures(data, out)
+    maps = _maps(data, store, out)
+    if maps:
+        figs["maps"] = maps
+    return figs
+
+
+def paper_figures(data: Analysis, out: Path) -> dict[str, str]:
+    """The figures that need no more than the Analysis (every one but the maps), written
+    into ``out`` as PNG and SVG; returns {figure key: PNG file name}."""
     figs: dict[str, str] = {}
     cells = data.treatment_cells()
     for arena in sorted({c.arena for c in cells}):
@@ -160,9 +174,6 @@ def _figures(data: Analysis, store: ResultStore, out: Path) -> dict[str, str]:
     curves = _learning_curves(data, out)
     if curves:
         figs["learning_curves"] = curves
-    maps = _maps(data, store, out)
-    if maps:
-        figs["maps"] = maps
     return figs
 
 
@@ -180,17 +191,19 @@ def _learning_curves(data: Analysis, out: Path) -> str | None:
         return None
     fig, axes = plt.subplots(1, len(teams), figsize=(4.2 * len(teams), 3.4), squeeze=False)
     for ax, team in zip(axes[0], teams, strict=True):
-        arms = sorted({(c.strategy, c.reference) for c in data.cells if c.team_size == team})
+        arms = sorted({(c.strategy, c.reference, c.variant) for c in data.cells
+                       if c.team_size == team})  # fmt: skip
         length = min(len(t.curve) for t in data.trials.values() if t.cell.team_size == team)
         window = 1 if length < 4 else max(2, length // 10)
-        for strategy, reference in arms:
+        for strategy, reference, variant in arms:
             trials = [t for t in data.trials.values()
                       if t.cell.team_size == team and t.cell.strategy == strategy
-                      and t.cell.reference == reference]  # fmt: skip
+                      and t.cell.reference == reference and t.cell.variant == variant]  # fmt: skip
             if length == 0:
                 continue
             mean = [float(np.mean([t.curve[i] for t in trials])) for i in range(length)]
             label = _NAMES[strategy] + ("" if strategy == "none" else f" ({reference})")
+            label += f", {variant}" if variant else ""
             ax.plot(range(1, length + 1), _smooth(mean, window), label=label,
                     color=_COLOURS[strategy], linestyle="--" if strategy == "none" else
                     ("-" if reference == "indexical" else ":"))  # fmt: skip
@@ -267,141 +280,6 @@ def _maps(data: Analysis, store: ResultStore, out: Path) -> str | None:
     return _save(fig, out, "maps")
 
 
-# ------------------------------------------------------------------- claims
-
-
-def _arm_mean(data: Analysis, measure: str, cells: list[Cell], team: int | None = None) -> float:
-    return data.group(measure, cells, team).mean
-
-
-def claims(data: Analysis) -> list[Claim]:
-    """The digest's "result shape", each marked held / not held / not tested."""
-    cells = data.treatment_cells()
-    ind = [c for c in cells if c.reference == "indexical"]
-    out: list[Claim] = []
-
-    def verdict(ok: bool, measured: Iterable[float] = ()) -> str:
-        # a measure that is n/a (a partial run: no trial paired with its control yet)
-        # is no evidence either way, so the claim is not tested rather than not held
-        if not all(math.isfinite(v) for v in measured):
-            return "not tested"
-        return "held" if ok else "not held"
-
-    def fmt(v: float) -> str:
-        return "n/a" if not math.isfinite(v) else f"{v:.1f}"
-
-    # 0. the premise: grounded communication beats the control arm, by either reference
-    for reference in ("indexical", "symbolic"):
-        arm = [c for c in cells if c.reference == reference]
-        claim = f"grounded goal communication improves on the control arm ({reference})"
-        iv = data.group("improvement", arm)
-        if arm and iv.n == 0:
-            # treatment trials but none paired with its control yet (a partial run):
-            # nothing was measured, which is not evidence against the claim
-            out.append((claim, "not tested", "no treatment trial with its control stored"))
-        elif arm:
-            ok = math.isfinite(iv.low) and iv.low > 0 if iv.n > 1 else iv.mean > 0
-            out.append((claim, verdict(ok), f"improvement {_iv(iv, '%')} over {iv.n} seed(s)"))
-        else:
-            out.append((claim, "not tested", f"no {reference} treatment cells"))
-    teams = sorted({c.team_size for c in ind})
-    upto8 = [t for t in teams if t <= 8]
-    by_team = {t: _arm_mean(data, "improvement", ind, t) for t in teams}
-    text = ", ".join(f"{t}: {fmt(by_team[t])} %" for t in teams)
-    if len(upto8) >= 2:
-        ok = all(by_team[a] < by_team[b] for a, b in itertools.pairwise(upto8))
-        out.append(("improvement rises with team size up to 8 robots",
-                    verdict(ok, [by_team[t] for t in upto8]), text))  # fmt: skip
-    else:
-        out.append(("improvement rises with team size up to 8 robots", "not tested",
-                    f"team sizes in the run: {teams}"))  # fmt: skip
-    if 8 in teams and 16 in teams:
-        ok = by_team[16] <= by_team[8] + ABOUT_EQUAL
-        out.append(("improvement flat or falling from 8 to 16 robots",
-                    verdict(ok, [by_team[8], by_team[16]]), text))  # fmt: skip
-    else:
-        out.append(("improvement flat or falling from 8 to 16 robots", "not tested",
-                    f"team sizes in the run: {teams}"))  # fmt: skip
-    strategies = [s for s in TREATMENT_STRATEGIES if any(c.strategy == s for c in ind)]
-    imp = {s: _arm_mean(data, "improvement", [c for c in ind if c.strategy == s])
-           for s in strategies}  # fmt: skip
-    den = {s: _arm_mean(data, "density", [c for c in ind if c.strategy == s]) for s in strategies}
-    ranking = sorted(strategies, key=lambda s: -imp[s] if math.isfinite(imp[s]) else math.inf)
-    imp_text = ", ".join(f"{_NAMES[s]} {fmt(imp[s])} %" for s in ranking)
-    den_text = ", ".join(f"{_NAMES[s]} {fmt(den[s])}" for s in strategies)
-    full = len(strategies) == 3
-
-    def rank_claim(
-        claim: str, needed: bool, ok: bool, evidence: str, measured: dict[str, float]
-    ) -> None:
-        out.append((claim, verdict(ok, measured.values()) if needed else "not tested",
-                    evidence if needed else f"strategies in the run: {strategies}"))  # fmt: skip
-
-    rank_claim("label-at-meeting gives the largest improvement (indexical)",
-               "label_at_meeting" in strategies and len(strategies) >= 2,
-               _strictly("label_at_meeting", imp, 0), imp_text, imp)  # fmt: skip
-    rank_claim("spatial entropy is second (indexical)", full,
-               full and _strictly("spatial_entropy", imp, 1), imp_text, imp)  # fmt: skip
-    rank_claim("spatial entropy makes the most groundings",
-               "spatial_entropy" in strategies and len(strategies) >= 2,
-               _strictly("spatial_entropy", den, 0),
-               den_text, den)  # fmt: skip
-    rank_claim("environment feature gives the smallest improvement (indexical)",
-               "environment_feature" in strategies and len(strategies) >= 2,
-               _strictly("environment_feature", imp, len(imp) - 1), imp_text, imp)  # fmt: skip
-    sym = [c for c in cells if c.reference == "symbolic" and c.layout == "split" and c.arena == 11]
-    sym_strats = [s for s in TREATMENT_STRATEGIES if any(c.strategy == s for c in sym)]
-    sym_imp = {s: _arm_mean(data, "improvement", [c for c in sym if c.strategy == s])
-               for s in sym_strats}  # fmt: skip
-    sym_text = ", ".join(f"{_NAMES[s]} {fmt(v)} %" for s, v in sym_imp.items())
-    if "environment_feature" in sym_strats and len(sym_strats) >= 2:
-        ok = _strictly("environment_feature", sym_imp, 0)
-        out.append(("symbolic, split 11x11: environment feature is best",
-                    verdict(ok, sym_imp.values()), sym_text))  # fmt: skip
-    else:
-        out.append(("symbolic, split 11x11: environment feature is best", "not tested",
-                    "needs symbolic cells of several strategies in split 11x11"))  # fmt: skip
-    split_ind = [c for c in ind if c.layout == "split" and c.arena == 11
-                 and c.strategy == "label_at_meeting"]  # fmt: skip
-    lam_sym = [c for c in sym if c.strategy == "label_at_meeting"]
-    if split_ind and lam_sym:
-        a = data.group("improvement", lam_sym)
-        b = data.group("improvement", split_ind)
-        ok = abs(a.mean - b.mean) <= ABOUT_EQUAL or _overlap(a, b)
-        out.append(("symbolic, split 11x11: label-at-meeting about equal to its indexical result",
-                    verdict(ok, [a.mean, b.mean]),
-                    f"symbolic {_iv(a, '%')}, indexical {_iv(b, '%')}"))  # fmt: skip
-    else:
-        out.append(("symbolic, split 11x11: label-at-meeting about equal to its indexical result",
-                    "not tested", "needs label-at-meeting in split 11x11 with both references"))
-    return out
-
-
-def _strictly(name: str, values: dict[str, float], rank: int) -> bool:
-    """Whether ``name`` holds place ``rank`` (0 = highest) with no tie and finite values."""
-    if name not in values or not all(math.isfinite(v) for v in values.values()):
-        return False
-    order = sorted(values, key=lambda s: -values[s])
-    if order[rank] != name:
-        return False
-    mine = values[name]
-    return sum(1 for v in values.values() if v == mine) == 1
-
-
-def _overlap(a: Interval, b: Interval) -> bool:
-    if not all(math.isfinite(v) for v in (a.low, a.high, b.low, b.high)):
-        return False
-    return a.low <= b.high and b.low <= a.high
-
-
-def _iv(iv: Interval, unit: str = "") -> str:
-    if not math.isfinite(iv.mean):
-        return "n/a"
-    if not math.isfinite(iv.low):
-        return f"{iv.mean:.1f}{unit} (one seed, no CI)"
-    return f"{iv.mean:.1f}{unit} [{iv.low:.1f}, {iv.high:.1f}]"
-
-
 # ------------------------------------------------------------------- the page
 
 Block = tuple[str, Any]
@@ -435,9 +313,25 @@ def _page(data: Analysis, figures: dict[str, str]) -> list[Block]:
     blocks.append(("p", f"Source fingerprint(s) of refagent/, sim/ and spec/: "
                         f"{', '.join(codes) or 'none'}.{note}"))  # fmt: skip
     blocks.append(("h2", "The paper's claims (digest, result shape)"))
+    blocks.append(("p", "Each verdict rests on a 95 % interval over seeds of a paired "
+                        "quantity (arms of one seed share start poses and goals): held when "
+                        "the interval lies on the claim's side, not held when it lies on the "
+                        "other, inconclusive when it spans the boundary or one seed is all "
+                        "there is. Base robot cells only."))  # fmt: skip
     blocks.append(("table", (["claim", "this run", "evidence"], [list(c) for c in claims(data)])))
+    variants = variant_rows(data)
+    if variants:
+        blocks.append(("h2", "Robot variants"))
+        blocks.append(("p", "Each variant's cell beside its base cell, on the same seeds "
+                            "(so the same start poses and goals) and against the same "
+                            "control arm; the difference is paired by seed. Robot overrides "
+                            f"of each variant: {json.dumps(grid.get('variants', {}))}."))
+        blocks.append(("table", (["cell", "variant", "improvement (%)",
+                                  "base improvement (%)", "variant minus base (pp)",
+                                  "told & reached", "base told & reached"], variants)))
     blocks.append(("h2", "Cells"))
-    header = ["strategy", "reference", "robots", "arena", "layout", "seeds", "time (s)",
+    header = ["strategy", "variant", "reference", "robots", "arena", "layout", "seeds",
+              "time (s)",
               "control (s)", "improvement (%)", "consistency", "density", "made",
               "told & reached", "msgs/it", "meetings/it", "demos/it", "conflicts/it"]  # fmt: skip
     rows = []
@@ -451,7 +345,8 @@ def _page(data: Analysis, figures: dict[str, str]) -> list[Block]:
         per_it = [t.per_iteration for t in trials]
         conflicts = avg([sum(v for k, v in p.items() if k.startswith("case_")) for p in per_it])
         rows.append([
-            _NAMES[cell.strategy], "-" if cell.is_control else cell.reference,
+            _NAMES[cell.strategy], cell.variant or "base",
+            "-" if cell.is_control else cell.reference,
             str(cell.team_size), f"{cell.arena}x{cell.arena}", cell.layout, str(n),
             _iv(summary.mean_time), "-" if cell.is_control else _iv(summary.control_time),
             "-" if cell.is_control else _iv(summary.improvement),
@@ -493,6 +388,28 @@ def _page(data: Analysis, figures: dict[str, str]) -> list[Block]:
                                                         if key[-1].isdigit() else "")))
         blocks.append(("img", file))
     return blocks
+
+
+def variant_rows(data: Analysis) -> list[list[str]]:
+    """One row per variant cell: its improvement, its base cell's, and the paired
+    difference, with how often a told robot reached the goal in each."""
+
+    def told(cell: Cell) -> str:
+        summary = data.cells.get(cell)
+        if summary is None:
+            return "n/a"
+        shares = [t.learnt.get("told_and_reached", 0.0) for t in summary.trials]
+        return f"{sum(shares) / len(shares):.2f}"
+
+    rows = []
+    for cell in data.variant_cells():
+        base = cell.base()
+        rows.append([
+            base.key, cell.variant, _iv(data.group("improvement", [cell])),
+            _iv(data.group("improvement", [base])),
+            _iv(data.difference("improvement", [cell], [base])), told(cell), told(base),
+        ])  # fmt: skip
+    return rows
 
 
 def _markdown(blocks: list[Block]) -> str:

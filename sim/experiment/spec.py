@@ -10,10 +10,22 @@ An experiment file has top-level keys
   e.g. ``give_up_time``, nested ``protocol`` / ``grid`` / ``planner`` tables);
 - ``[world]``: overrides of the simulated world (``sim.world.WorldConfig`` keys, with
   nested tables ``robot``, ``sonar``, ``fiducial``, ``radio``, ``motion``, ``odometry``);
+- ``[variants]``: optional named sets of robot overrides, e.g.
+  ``"tell1.5" = { tell_radius = 1.5 }``, each a variant of the robot that a grid block
+  can ask for beside the base robot (``[robot]`` alone, named ``"base"``);
 - ``[[grid]]``: one or more blocks; each is the product of its lists ``strategies``,
   ``references``, ``team_sizes``, ``arenas`` (metres: 8 or 11) and ``layouts`` (open,
-  office, split, hallway). The grid is the union of the blocks, so the paper's
-  "indexical everywhere, symbolic only in split" is two blocks.
+  office, split, hallway), and of the optional ``variants`` (default ``["base"]``).
+  The grid is the union of the blocks, so the paper's "indexical everywhere, symbolic
+  only in split" is two blocks.
+
+A variant's cell is named by its base cell's key with ``/<variant>`` appended
+(``label_at_meeting/indexical/4/11/office/tell1.5``), runs on the same seeds, and so
+the same start poses and goals, as the base cell, and is paired with the same control
+arm. That is why a variant may change only what a control robot never uses
+(``VARIANT_KEYS``: how goals are told, the strategies' own numbers, the protocol's
+parameters): the control arm makes no groundings, opens no conversation and tells no
+goal, so it is one arm for the base and every variant.
 
 Every key is checked: an unknown key, a wrong type or a value not allowed raises
 ``SpecError`` naming the key and the allowed values. The control arm of a
@@ -24,11 +36,13 @@ and goals as every treatment arm of that configuration and seed.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import math
+import re
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, fields, is_dataclass, replace
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -38,9 +52,11 @@ from sim.world import WorldConfig
 
 __all__ = [
     "ARENAS",
+    "BASE_VARIANT",
     "CONTROL",
     "LAYOUT_KINDS",
     "PRESET_DIR",
+    "VARIANT_KEYS",
     "Cell",
     "ExperimentSpec",
     "SpecError",
@@ -61,8 +77,26 @@ TREATMENT_STRATEGIES = tuple(s for s in STRATEGIES if s != CONTROL)
 ARENAS = (8, 11)
 LAYOUT_KINDS = ("open", "office", "split", "hallway")
 
-_TOP_KEYS = ("name", "description", "iterations", "seeds", "control", "robot", "world", "grid")
+_TOP_KEYS = (
+    "name", "description", "iterations", "seeds", "control", "robot", "world", "variants", "grid"
+)  # fmt: skip
 _GRID_KEYS = ("strategies", "references", "team_sizes", "arenas", "layouts")
+_OPTIONAL_GRID_KEYS = ("variants",)
+BASE_VARIANT = "base"
+"""The name, in a grid block's ``variants`` list, of the robot without a variant."""
+VARIANT_KEYS = (
+    "tell_radius",
+    "entropy_threshold",
+    "entropy_period",
+    "entropy_box_cells",
+    "entropy_min_known_share",
+    "feature_range",
+    "protocol",
+)
+"""Robot keys a variant may override: those a control robot (strategy "none") never
+reads, so the base cell's control arm is the variant's control too (a test runs a
+control trial with each of them changed and compares the results). Every key of the
+spatial-entropy strategy (``entropy_*``) counts as well."""
 _MAX_TEAM = 64
 # Sanity limits, far above any study (the paper: 200 iterations, 3 seeds). They turn
 # a typo such as "iterations = 2000000" into an error before anything runs, instead of
@@ -84,6 +118,8 @@ class Cell:
     team_size: int
     arena: int
     layout: str
+    variant: str = ""
+    """The robot variant's name (``[variants]`` of the experiment file); "" for the base."""
 
     @property
     def layout_name(self) -> str:
@@ -100,13 +136,30 @@ class Cell:
         return (self.team_size, self.arena, self.layout)
 
     def control(self) -> Cell:
-        """The control cell paired with this one."""
+        """The control cell paired with this one (that of the base robot, for every
+        variant: see the module docstring)."""
         return Cell(CONTROL, "indexical", self.team_size, self.arena, self.layout)
+
+    def base(self) -> Cell:
+        """The cell of the base robot that this variant's cell is compared with."""
+        return replace(self, variant="")
 
     @property
     def key(self) -> str:
-        """A stable text key, e.g. ``label_at_meeting/indexical/4/8/open``."""
-        return f"{self.strategy}/{self.reference}/{self.team_size}/{self.arena}/{self.layout}"
+        """A stable text key, e.g. ``label_at_meeting/indexical/4/8/open``, with
+        ``/<variant>`` appended for a variant's cell."""
+        key = f"{self.strategy}/{self.reference}/{self.team_size}/{self.arena}/{self.layout}"
+        return f"{key}/{self.variant}" if self.variant else key
+
+    @classmethod
+    def from_key(cls, key: str) -> Cell:
+        """The Cell of a key (``strategy/reference/team/arena/layout[/variant]``)."""
+        parts = key.split("/")
+        if len(parts) not in (5, 6):
+            raise ValueError(f"not a cell key: {key!r}")
+        strategy, reference, team, arena, layout = parts[:5]
+        variant = parts[5] if len(parts) == 6 else ""
+        return cls(strategy, reference, int(team), int(arena), layout, variant)
 
 
 @dataclass(frozen=True, order=True)
@@ -134,11 +187,23 @@ class ExperimentSpec:
     world: Mapping[str, Any]
     cells: tuple[Cell, ...]
     source: str = ""
+    variants: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    """Robot overrides by variant name, applied over ``robot`` in that variant's cells."""
 
     @property
     def give_up_time(self) -> float:
         """Seconds after which a robot gives up an iteration (robot ``give_up_time``)."""
         return RobotConfig.from_mapping(self.robot).give_up_time
+
+    def robot_for(self, cell: Cell) -> dict[str, Any]:
+        """The robot overrides of a cell: ``robot``, with its variant's over them."""
+        robot = _plain(self.robot)
+        for key, value in _plain(self.variants.get(cell.variant, {})).items():
+            if key == "protocol":
+                robot["protocol"] = {**robot.get("protocol", {}), **value}
+            else:
+                robot[key] = value
+        return dict(robot)
 
     def trials(self) -> list[TrialKey]:
         """Every trial of the run, controls first, in a deterministic order."""
@@ -147,13 +212,16 @@ class ExperimentSpec:
 
     def grid_document(self) -> dict[str, Any]:
         """Everything that determines the results (not the name or description)."""
-        return {
+        document = {
             "iterations": self.iterations,
             "seeds": list(self.seeds),
             "robot": _plain(self.robot),
             "world": _plain(self.world),
             "cells": [c.key for c in sorted(set(self.cells))],
         }
+        if self.variants:  # absent without variants: older runs keep their hash
+            document["variants"] = _plain(self.variants)
+        return document
 
     def grid_hash(self) -> str:
         text = json.dumps(self.grid_document(), sort_keys=True)
@@ -218,6 +286,7 @@ def parse_spec(
         RobotConfig.from_mapping(robot)
     except RobotConfigError as exc:
         raise SpecError(f"robot: {exc}") from None
+    variants = _variants(data.get("variants", {}), robot)
     world = _table(data.get("world", {}), "world")
     rate = world_config(world).control_rate  # validates
     give_up = RobotConfig.from_mapping(robot).give_up_time
@@ -233,12 +302,12 @@ def parse_spec(
         raise SpecError("grid must be one or more [[grid]] tables")
     cells: list[Cell] = []
     for index, block in enumerate(blocks):
-        cells.extend(_block(block, f"grid[{index}]"))
+        cells.extend(_block(block, f"grid[{index}]", variants))
     if control:
         cells.extend(c.control() for c in list(cells))
     unique = tuple(sorted(set(cells)))
     return ExperimentSpec(
-        name, description, iterations, seeds, control, robot, world, unique, source
+        name, description, iterations, seeds, control, robot, world, unique, source, variants
     )
 
 
@@ -251,9 +320,52 @@ def world_config(overrides: Mapping[str, Any]) -> WorldConfig:
 # ---------------------------------------------------------------------- helpers
 
 
-def _block(block: Any, where: str) -> list[Cell]:
+def _variants(value: Any, robot: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """The ``[variants]`` table: names checked, each a valid robot over ``robot``."""
+    table = _table(value, "variants")
+    out: dict[str, dict[str, Any]] = {}
+    for name, overrides in table.items():
+        where = f"variants.{name}"
+        if name == BASE_VARIANT or not _VARIANT_NAME.fullmatch(name):
+            raise SpecError(
+                f"{where}: a variant name is letters, digits, '.', '_' or '-' (at most 32, "
+                f"not {BASE_VARIANT!r}), got {name!r}"
+            )
+        overrides = _table(overrides, where)
+        if not overrides:
+            raise SpecError(f"{where} changes nothing; give it robot keys, e.g. tell_radius")
+        other = sorted(k for k in overrides if not _variant_key(k))
+        if other:
+            raise SpecError(
+                f"{where}: {other} would change the control arm too, which every variant "
+                f"shares with its base cell; a variant may set only {list(VARIANT_KEYS)} "
+                f"(put other changes in [robot] of an experiment of their own)"
+            )
+        merged = dict(robot)
+        for key, item in overrides.items():
+            if key == "protocol":
+                merged["protocol"] = {**_table(robot.get("protocol", {}), "robot.protocol"),
+                                      **_table(item, f"{where}.protocol")}  # fmt: skip
+            else:
+                merged[key] = item
+        try:
+            RobotConfig.from_mapping(merged)
+        except RobotConfigError as exc:
+            raise SpecError(f"{where}: {exc}") from None
+        out[name] = overrides
+    return out
+
+
+_VARIANT_NAME = re.compile(r"[A-Za-z0-9._-]{1,32}")
+
+
+def _variant_key(key: str) -> bool:
+    return key in VARIANT_KEYS or key.startswith("entropy_")
+
+
+def _block(block: Any, where: str, variants: Mapping[str, Any]) -> list[Cell]:
     table = _table(block, where)
-    _only(table, _GRID_KEYS, where)
+    _only(table, _GRID_KEYS + _OPTIONAL_GRID_KEYS, where)
     for key in _GRID_KEYS:
         if key not in table:
             raise SpecError(f"{where}.{key} is missing; a grid block needs {list(_GRID_KEYS)}")
@@ -267,20 +379,22 @@ def _block(block: Any, where: str) -> list[Cell]:
             raise SpecError(f"{where}.arenas: {arena!r} is not a whole number; allowed "
                             f"values: {list(ARENAS)}")  # fmt: skip
     layouts = _choices(table["layouts"], f"{where}.layouts", LAYOUT_KINDS)
+    names = _choices(
+        table.get("variants", [BASE_VARIANT]), f"{where}.variants", (BASE_VARIANT, *variants)
+    )
     available = set(layout_names())
     out = []
-    for s in strategies:
-        for r in references:
-            for n in teams:
-                for a in arenas:
-                    for lay in layouts:
-                        cell = Cell(str(s), str(r), n, int(a), str(lay))
-                        if cell.layout_name not in available:
-                            raise SpecError(
-                                f"{where}: no layout file {cell.layout_name!r}; "
-                                f"built-in layouts: {sorted(available)}"
-                            )
-                        out.append(cell.control() if cell.is_control else cell)
+    for s, r, n, a, lay, v in itertools.product(
+        strategies, references, teams, arenas, layouts, names
+    ):
+        cell = Cell(str(s), str(r), n, int(a), str(lay), "" if v == BASE_VARIANT else str(v))
+        if cell.layout_name not in available:
+            raise SpecError(
+                f"{where}: no layout file {cell.layout_name!r}; "
+                f"built-in layouts: {sorted(available)}"
+            )
+        # the control arm has no variants: it is the same arm for all (module docstring)
+        out.append(cell.control() if cell.is_control else cell)
     return out
 
 

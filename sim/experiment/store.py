@@ -38,7 +38,7 @@ from contextlib import closing
 from pathlib import Path
 from typing import IO, Any
 
-from .spec import ExperimentSpec
+from .spec import Cell, ExperimentSpec
 
 __all__ = ["SCHEMA_VERSION", "GridMismatchError", "ResultStore", "StoreBusyError", "StoreError"]
 
@@ -293,13 +293,13 @@ class ResultStore:
 
     def _write_trial(self, result: dict[str, Any]) -> None:
         trial_id = result["trial_id"]
-        strategy, reference, team, arena, layout = result["cell"].split("/")
+        cell = Cell.from_key(result["cell"])  # the variant, if any, is in the key only
         with self.transaction() as db:
             db.execute(
                 "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (
-                    trial_id, result["cell"], strategy, reference, int(team), int(arena),
-                    layout, int(result["seed"]), len(result["iterations"]),
+                    trial_id, result["cell"], cell.strategy, cell.reference, cell.team_size,
+                    cell.arena, cell.layout, int(result["seed"]), len(result["iterations"]),
                     int(result["dropped_messages"]), int(result["invalid_actions"]),
                     float(result.get("wall_seconds", 0.0)),
                 ),

@@ -38,7 +38,8 @@ def test_claims_cover_the_result_shape(finished_run: Path) -> None:
     with ResultStore(finished_run / "results.sqlite") as store:
         table = claims(analyse(store))
     assert len(table) == 10
-    assert all(verdict in ("held", "not held", "not tested") for _, verdict, _ in table)
+    assert all(verdict in ("held", "not held", "inconclusive", "not tested")
+               for _, verdict, _ in table)  # fmt: skip
     first, second = table[0], table[1]
     assert first[0].startswith("grounded goal communication") and first[1] != "not tested"
     assert second[0].endswith("(symbolic)")
