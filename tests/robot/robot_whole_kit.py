@@ -96,11 +96,17 @@ class WatchedRun:
 
 
 def task(
-    strategy: str, seed: int, iterations: int, give_up: float, reference: str = "indexical"
+    strategy: str,
+    seed: int,
+    iterations: int,
+    give_up: float,
+    reference: str = "indexical",
+    robot: Mapping[str, Any] | None = None,
 ) -> TrialTask:
-    """The runner's task for one arm in the 11 x 11 m office with a team of four."""
+    """The runner's task for one arm in the 11 x 11 m office with a team of four, with
+    ``robot`` overrides over the give-up time."""
     cell = Cell(strategy, reference, TEAM, ARENA, LAYOUT)
-    return TrialTask(TrialKey(cell, seed), iterations, {"give_up_time": give_up})
+    return TrialTask(TrialKey(cell, seed), iterations, {"give_up_time": give_up, **(robot or {})})
 
 
 def _pool(world: World, agents: Mapping[int, RobotAgent]) -> Pooled:

@@ -14,8 +14,15 @@ with symbolic references, on two seeds) once, two at a time, and every test read
 4. robots told the goal reach it sooner than the same robots, in the same iteration,
    in the control arm: with indexical references pooled over both seeds and the three
    grounding arms, and with symbolic references in the label-at-meeting arm over both
-   seeds (finders send an indexical reference only when the grounding it names lies
-   within `tell_radius` of the goal: sending every one, the told robots were slower).
+   seeds.
+
+The robots here send an indexical reference only when the grounding it names lies
+within `tell_radius` = 1.5 m of the goal (TELL): what this test checks is that a good
+hint is followed well. With the seed paper's rule, the robot's default, a finder tells
+whatever its nearest grounding is, and in this office with four robots the told robots
+were slower than their controls (measured with this test's arms: 179.6 s told against
+171.6 s in the control, 37 robot-iterations); the claims preset measures that rule
+against the control arm, and the quick preset both rules side by side.
 """
 
 from __future__ import annotations
@@ -49,6 +56,8 @@ SYMBOLIC = "label_at_meeting@symbolic"
 """The arm of label-at-meeting with symbolic goal references."""
 MIN_TOLD = 10
 """Fewest told robot-iterations for the time comparison to mean anything."""
+TELL = {"tell_radius": 1.5}
+"""Indexical references only from a grounding within 1.5 m of the goal (module docstring)."""
 
 
 Arms = dict[tuple[int, str], WatchedRun]
@@ -64,7 +73,8 @@ def arms() -> Arms:
     tasks = {}
     for seed, arm in EVERY_ARM:
         strategy, _, reference = arm.partition("@")
-        tasks[seed, arm] = task(strategy, seed, ITERATIONS, GIVE_UP, reference or "indexical")
+        tasks[seed, arm] = task(strategy, seed, ITERATIONS, GIVE_UP, reference or "indexical",
+                                TELL)  # fmt: skip
     return run_arms(tasks)
 
 

@@ -60,9 +60,10 @@ const DEFAULT_PARAMS = Object.freeze({
 //                        the `initiate` hook asks
 //   reference   ("symbolic")  the kind of goal reference to send (GR-2, GR-3); symbolic
 //                        falls back to indexical when no pair of groundings fits (GR-4)
-//   tell_radius (1.5)    an indexical reference is sent only when the grounding it names
+//   tell_radius (null)   null: always tell, as the seed paper's finder does; a number:
+//                        an indexical reference is sent only when the grounding it names
 //                        lies this close to the goal (GR-1 allows keeping silent)
-const DEFAULT_OPTIONS = Object.freeze({ autonomous: false, reference: 'symbolic', tell_radius: 1.5 });
+const DEFAULT_OPTIONS = Object.freeze({ autonomous: false, reference: 'symbolic', tell_radius: null });
 
 // Schema limits (spec/schemas/messages.schema.json, $defs).
 const AGENT_ID_MAX = 2147483647;
@@ -929,14 +930,15 @@ export class Agent {
   // ===== Goal references ====================================================================
 
   // GR-1: one GOAL broadcast, if the agent holds a grounding (and, for an indexical
-  // reference, only when its grounding lies within tell_radius of the goal).
+  // reference with tell_radius set, only when its grounding lies that close to the goal).
   announceGoal(gx, gy) {
     if (this.kb.size === 0) return;
     let ref = null;
     if (this.options.reference === 'symbolic') ref = this.symbolicReference(gx, gy);
     if (ref === null) {
       const g = this.kb.nearest(gx, gy); // GR-2: nearest the goal, ties the smaller label
-      if (dist(g.x, g.y, gx, gy) > this.options.tell_radius) return;
+      const radius = this.options.tell_radius;
+      if (radius !== null && dist(g.x, g.y, gx, gy) > radius) return;
       ref = { kind: 'indexical', label: g.label };
     }
     this.send('GOAL', '*', this.freshConv(), null, { ref });
