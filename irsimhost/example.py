@@ -26,8 +26,8 @@ from .task import TaskResult, run_task
 __all__ = ["main", "shared_meeting_groundings"]
 
 DEFAULT_SEED = 3
-DEFAULT_MAPPING_TIME = 60.0
-DEFAULT_TASK_TIME = 60.0
+DEFAULT_MAPPING_TIME = 150.0
+DEFAULT_TASK_TIME = 40.0
 
 
 def shared_meeting_groundings(result: TaskResult) -> list[tuple[int, list[int]]]:
@@ -52,15 +52,19 @@ def _report(result: TaskResult) -> None:
     log = host.radio.log
     kinds = Counter(m.message["type"] for m in log)
     invalid = sum(check_message(m.message) is not None for m in log)
-    print(f"radio: {len(log)} messages sent, {host.radio.dropped} dropped as invalid, "
-          f"{invalid} of those carried failing the schema")  # fmt: skip
+    print(
+        f"radio: {len(log)} messages sent, {host.radio.dropped} dropped as invalid, "
+        f"{invalid} of those carried failing the schema"
+    )
     for kind, count in sorted(kinds.items()):
         print(f"  {kind:24s} {count}")
     stats = Counter[str]()
     for robot_id in host.ids:
         stats.update(getattr(host.agent(robot_id), "stats", {}))
-    print(f"meetings agreed: {stats['grounded_meeting'] // 2}, "
-          f"demonstrations: {stats['sent_THIS_IS_LOC']}")  # fmt: skip
+    print(
+        f"meetings agreed: {stats['grounded_meeting'] // 2}, "
+        f"demonstrations: {stats['sent_THIS_IS_LOC']}"
+    )
     for label, holders in shared_meeting_groundings(result):
         print(f"  label {label} shared by robots {holders}")
     print(f"goal shown at t = {result.goal_shown_at:.1f} s; since then:")
@@ -73,14 +77,25 @@ def _report(result: TaskResult) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m irsimhost.example", description=__doc__)
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED)
-    parser.add_argument("--mapping-time", type=float, default=DEFAULT_MAPPING_TIME,
-                        help="seconds of mapping and grounding before the goal appears")  # fmt: skip
-    parser.add_argument("--task-time", type=float, default=DEFAULT_TASK_TIME,
-                        help="seconds the robots have to find the goal")  # fmt: skip
+    parser.add_argument(
+        "--mapping-time",
+        type=float,
+        default=DEFAULT_MAPPING_TIME,
+        help="seconds of mapping and grounding before the goal appears",
+    )
+    parser.add_argument(
+        "--task-time",
+        type=float,
+        default=DEFAULT_TASK_TIME,
+        help="seconds the robots have to find the goal",
+    )
     parser.add_argument("--reference", choices=("indexical", "symbolic"), default="indexical")
     parser.add_argument("--out", type=Path, default=Path("runs/irsim"))
-    parser.add_argument("--untold", action="store_true",
-                        help="rerun with the first told robot deaf to the goal broadcast")  # fmt: skip
+    parser.add_argument(
+        "--untold",
+        action="store_true",
+        help="rerun with the first told robot deaf to the goal broadcast",
+    )
     args = parser.parse_args(argv)
     if args.mapping_time < 0 or args.task_time <= 0:
         parser.error("--mapping-time must be >= 0 and --task-time > 0")
@@ -105,8 +120,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         outcome = control.outcomes[robot]
         verdict = "did not" if outcome.found_at is None else f"did, at {outcome.found_at:.1f} s"
-        print(f"untold: robot {robot}, told, reached the goal {reached:.1f} s after it "
-              f"appeared; the same robot untold {verdict} in that time")  # fmt: skip
+        print(
+            f"untold: robot {robot}, told, reached the goal {reached:.1f} s after it "
+            f"appeared; the same robot untold {verdict} in that time"
+        )
     elif args.untold:
         print("untold: no robot was told and reached the goal in this run")
     return 0

@@ -83,8 +83,14 @@ def render_end_state(
         world_ax.annotate(str(robot_id), (x, y), ha="center", va="center", fontsize=8)
     for marker in host.features:
         world_ax.plot(marker.x, marker.y, "D", color="#1f77b4", ms=6)
-        world_ax.annotate(f"F{marker.id}", (marker.x, marker.y), xytext=(4, 4),
-                          textcoords="offset points", fontsize=7, color="#1f77b4")  # fmt: skip
+        world_ax.annotate(
+            f"F{marker.id}",
+            (marker.x, marker.y),
+            xytext=(4, 4),
+            textcoords="offset points",
+            fontsize=7,
+            color="#1f77b4",
+        )
     if host.goal is not None:
         world_ax.plot(host.goal.x, host.goal.y, "*", color="gold", mec="k", ms=16)
     seen: dict[tuple[int, int, int], int] = {}
@@ -95,8 +101,14 @@ def render_end_state(
             world_ax.plot(g["wx"], g["wy"], "o", ms=9, mfc="none", mec=_colour(g["label"]), mew=2)
     for (label, kx, ky), holders in seen.items():
         note = f"{label}" + (f" x{holders}" if holders > 1 else "")
-        world_ax.annotate(note, (kx / 2, ky / 2), xytext=(6, -10), textcoords="offset points",
-                          fontsize=7, color=_colour(label))  # fmt: skip
+        world_ax.annotate(
+            note,
+            (kx / 2, ky / 2),
+            xytext=(6, -10),
+            textcoords="offset points",
+            fontsize=7,
+            color=_colour(label),
+        )
     world_ax.set_xlim(x0 - 0.3, x1 + 0.3)
     world_ax.set_ylim(y0 - 0.3, y1 + 0.3)
     world_ax.set_aspect("equal")
@@ -112,8 +124,15 @@ def render_end_state(
         i0, j0 = grid.origin_cell
         extent = (i0 * res, (i0 + states.shape[0]) * res, j0 * res, (j0 + states.shape[1]) * res)
         shades = np.array([0.75, 1.0, 0.0])[states.T]  # unknown grey, free white, occupied black
-        own_ax.imshow(shades, origin="lower", extent=extent, cmap="gray", vmin=0, vmax=1,
-                      interpolation="nearest")  # fmt: skip
+        own_ax.imshow(
+            shades,
+            origin="lower",
+            extent=extent,
+            cmap="gray",
+            vmin=0,
+            vmax=1,
+            interpolation="nearest",
+        )
     track = host.trajectory(map_robot)
     own_track = np.array([frame.to_own(float(x), float(y)) for x, y in track]).reshape(-1, 2)
     colour = _robot_colour(host.ids.index(map_robot))
@@ -123,8 +142,14 @@ def render_end_state(
     own_ax.plot([ox, ox + 0.3 * math.cos(otheta)], [oy, oy + 0.3 * math.sin(otheta)], "k-")
     for g in groundings(host, map_robot):
         own_ax.plot(g["x"], g["y"], "o", ms=9, mfc="none", mec=_colour(g["label"]), mew=2)
-        own_ax.annotate(f"{g['label']} (x{g['refcount']})", (g["x"], g["y"]), xytext=(6, -10),
-                        textcoords="offset points", fontsize=7, color=_colour(g["label"]))  # fmt: skip
+        own_ax.annotate(
+            f"{g['label']} (x{g['refcount']})",
+            (g["x"], g["y"]),
+            xytext=(6, -10),
+            textcoords="offset points",
+            fontsize=7,
+            color=_colour(g["label"]),
+        )
     own_ax.plot(0.0, 0.0, "k+", ms=10)
     own_ax.set_aspect("equal")
     own_ax.set_title(f"robot {map_robot}'s own map and groundings, in its private frame")

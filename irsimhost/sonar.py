@@ -24,9 +24,23 @@ __all__ = ["PIONEER_SONAR_ANGLES_DEG", "SonarConfig", "SonarError", "SonarRing"]
 FloatArray = NDArray[np.float64]
 
 PIONEER_SONAR_ANGLES_DEG: tuple[float, ...] = (
-    90.0, 50.0, 30.0, 10.0, -10.0, -30.0, -50.0, -90.0,
-    -90.0, -130.0, -150.0, -170.0, 170.0, 150.0, 130.0, 90.0,
-)  # fmt: skip
+    90.0,
+    50.0,
+    30.0,
+    10.0,
+    -10.0,
+    -30.0,
+    -50.0,
+    -90.0,
+    -90.0,
+    -130.0,
+    -150.0,
+    -170.0,
+    170.0,
+    150.0,
+    130.0,
+    90.0,
+)
 """Mounting angles of a Pioneer DX2 ring (degrees, 0 ahead, CCW): front eight, rear
 eight."""
 

@@ -65,9 +65,11 @@ def run_task(
     params: dict[str, Any] | None = None,
     config: HostConfig | None = None,
     muted: frozenset[int] = frozenset(),
+    goal_at: tuple[float, float] | None = None,
 ) -> TaskResult:
     """Run the two phases on a fresh host seeded with ``seed``; see the module
-    docstring. ``params`` go to every agent (``refagent.robot.RobotConfig`` keys)."""
+    docstring. ``params`` go to every agent (``refagent.robot.RobotConfig`` keys);
+    ``goal_at`` puts the goal elsewhere than the world file says (world metres)."""
     config = config or HostConfig()
     if muted:
         config = replace(config, radio=replace(config.radio, goal_muted=frozenset(muted)))
@@ -75,7 +77,7 @@ def run_task(
     host.run(mapping_time)
     for robot_id in host.ids:
         host.agent(robot_id).hook({"hook": "begin_iteration"})
-    host.show_goal()
+    host.show_goal(goal_at)
     start = host.t
     told: dict[int, float] = {}
     found: dict[int, float] = {}

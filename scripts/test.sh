@@ -2,7 +2,7 @@
 # Sets up the environment and runs every check: lint, types, tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh test,docs
+bash scripts/setup.sh test,docs,irsim
 echo "== ruff"
 .venv/bin/ruff check .
 echo "== mypy"

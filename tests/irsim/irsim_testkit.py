@@ -13,8 +13,13 @@ import yaml
 from jsonschema import Draft202012Validator
 from referencing import Registry, Resource
 
-LIDAR = {"name": "lidar2d", "range_min": 0.05, "range_max": 5.2, "angle_range": 6.2308254,
-         "number": 120}  # fmt: skip
+LIDAR = {
+    "name": "lidar2d",
+    "range_min": 0.05,
+    "range_max": 5.2,
+    "angle_range": 6.2308254,
+    "number": 120,
+}
 
 
 def robot_entry(states: list[list[float]], **extra: Any) -> dict[str, Any]:

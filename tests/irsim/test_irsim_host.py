@@ -11,12 +11,14 @@ import pytest
 
 pytest.importorskip("irsim", reason="the irsim extra is not installed")
 
-from irsim_testkit import box_world, message, observation_validator, robot_entry, scripted  # noqa: E402
+from irsim_testkit import box_world, message, observation_validator, robot_entry, scripted
 
-from irsimhost import HostConfig, HostError, IrsimHost  # noqa: E402
-from irsimhost.scene import WorldFileError  # noqa: E402
+from irsimhost import HostConfig, HostError, IrsimHost
+from irsimhost.scene import WorldFileError
 
-MARKERS = {"groundcomm": {"markers": [{"id": 5, "at": [1.0, 5.0]}], "goal": {"id": 0, "at": [3.5, 1.0]}}}
+MARKERS = {
+    "groundcomm": {"markers": [{"id": 5, "at": [1.0, 5.0]}], "goal": {"id": 0, "at": [3.5, 1.0]}}
+}
 DRIVE = {"messages": [], "motion": {"kind": "drive", "v": 0.4, "w": 0.0}}
 
 
@@ -26,7 +28,9 @@ def _host(path: Path, factory: object, seed: int = 1, **config: object) -> Irsim
 
 def test_observations_follow_the_port_schema_in_each_robots_own_frame(tmp_path: Path) -> None:
     # two robots 4.2 m apart in an open box, a feature marker and the goal
-    world = box_world(tmp_path, [robot_entry([[1.0, 1.0, 0.0], [4.0, 4.0, math.pi]])], custom=MARKERS)
+    world = box_world(
+        tmp_path, [robot_entry([[1.0, 1.0, 0.0], [4.0, 4.0, math.pi]])], custom=MARKERS
+    )
     factory = scripted()
     host = _host(world, factory)
     host.show_goal()
@@ -39,7 +43,9 @@ def test_observations_follow_the_port_schema_in_each_robots_own_frame(tmp_path: 
         obs = agent.observations[-1]
         frame = host.frame(agent_id)
         x, y, theta = frame.pose_to_own(*host.true_pose(agent_id))
-        assert (obs["pose"]["x"], obs["pose"]["y"], obs["pose"]["theta"]) == pytest.approx((x, y, theta))
+        assert (obs["pose"]["x"], obs["pose"]["y"], obs["pose"]["theta"]) == pytest.approx(
+            (x, y, theta)
+        )
         other = 1 - agent_id
         (peer,) = obs["peers"]
         assert peer["id"] == other
@@ -64,8 +70,9 @@ def test_sonar_hears_the_wall_ahead_at_its_distance_from_the_body(tmp_path: Path
 def test_a_wall_hides_peers_and_markers_behind_it(tmp_path: Path) -> None:
     wall = [(3.0, 3.0, 0.1, 6.0, 0.0)]  # a wall along x = 3 from y = 0 to 6
     custom = {"groundcomm": {"markers": [{"id": 1, "at": [4.0, 5.0]}, {"id": 2, "at": [1.0, 5.0]}]}}
-    world = box_world(tmp_path, [robot_entry([[1.5, 3.0, 0.0], [4.5, 3.0, 0.0]])], inner=wall,
-                      custom=custom)  # fmt: skip
+    world = box_world(
+        tmp_path, [robot_entry([[1.5, 3.0, 0.0], [4.5, 3.0, 0.0]])], inner=wall, custom=custom
+    )
     factory = scripted()
     _host(world, factory).run(0.1)
     left, right = factory.made[0].observations[0], factory.made[1].observations[0]
@@ -81,7 +88,9 @@ def test_the_goal_is_seen_close_up_once_shown(tmp_path: Path) -> None:
     host.run(0.1)
     host.show_goal()
     host.run(0.1)
-    seen = [[m for m in obs["markers"] if m["kind"] == "goal"] for obs in factory.made[0].observations]
+    seen = [
+        [m for m in obs["markers"] if m["kind"] == "goal"] for obs in factory.made[0].observations
+    ]
     assert seen[0] == []
     (goal,) = seen[1]
     assert goal["kind"] == "goal" and goal["id"] == 0
@@ -150,8 +159,9 @@ def test_malformed_actions_are_counted_and_the_run_carries_on(tmp_path: Path) ->
 
 
 def test_robots_the_host_cannot_drive_are_refused_by_name(tmp_path: Path) -> None:
-    omni = box_world(tmp_path, [robot_entry([[1.0, 1.0, 0.0]], kinematics={"name": "omni"})],
-                     name="omni")  # fmt: skip
+    omni = box_world(
+        tmp_path, [robot_entry([[1.0, 1.0, 0.0]], kinematics={"name": "omni"})], name="omni"
+    )
     with pytest.raises(HostError, match="robot_0: kinematics is 'omni'"):
         _host(omni, scripted())
     blind = box_world(tmp_path, [robot_entry([[1.0, 1.0, 0.0]], sensors=[])], name="blind")
@@ -161,17 +171,25 @@ def test_robots_the_host_cannot_drive_are_refused_by_name(tmp_path: Path) -> Non
     narrow = box_world(tmp_path, [robot_entry([[1.0, 1.0, 0.0]], sensors=[half])], name="narrow")
     with pytest.raises(HostError, match="robot_0: no lidar beam falls in"):
         _host(narrow, scripted())
-    badmark = box_world(tmp_path, [robot_entry([[1.0, 1.0, 0.0]])], name="badmark",
-                        custom={"groundcomm": {"markers": [{"id": "x", "at": [0, 0]}]}})  # fmt: skip
+    badmark = box_world(
+        tmp_path,
+        [robot_entry([[1.0, 1.0, 0.0]])],
+        name="badmark",
+        custom={"groundcomm": {"markers": [{"id": "x", "at": [0, 0]}]}},
+    )
     with pytest.raises(WorldFileError, match=r"markers\[0\].id must be an integer"):
         _host(badmark, scripted())
 
 
 def test_the_same_seed_gives_the_same_run(tmp_path: Path) -> None:
     kinematics = {"name": "diff", "noise": True}
-    world = box_world(tmp_path, [robot_entry([[1.0, 1.0, 0.5], [4.0, 4.0, -2.0]], kinematics=kinematics)])
-    spin = {0: {"messages": [message(0, 1)], "motion": {"kind": "drive", "v": 0.3, "w": 0.4}},
-            1: {"messages": [], "motion": {"kind": "drive", "v": 0.2, "w": -0.3}}}  # fmt: skip
+    world = box_world(
+        tmp_path, [robot_entry([[1.0, 1.0, 0.5], [4.0, 4.0, -2.0]], kinematics=kinematics)]
+    )
+    spin = {
+        0: {"messages": [message(0, 1)], "motion": {"kind": "drive", "v": 0.3, "w": 0.4}},
+        1: {"messages": [], "motion": {"kind": "drive", "v": 0.2, "w": -0.3}},
+    }
 
     def run(seed: int) -> list[object]:
         factory = scripted(spin)

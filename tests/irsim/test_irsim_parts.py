@@ -10,9 +10,9 @@ import pytest
 
 pytest.importorskip("irsim", reason="the irsim extra is not installed")
 
-from irsim_testkit import message  # noqa: E402
+from irsim_testkit import message
 
-from irsimhost import (  # noqa: E402
+from irsimhost import (
     Frame,
     MotionError,
     Radio,
@@ -25,7 +25,7 @@ from irsimhost import (  # noqa: E402
     read_markers,
     world_path,
 )
-from irsimhost.motion import check_motion  # noqa: E402
+from irsimhost.motion import check_motion
 
 BEAMS = np.linspace(-math.pi, math.pi, 120, endpoint=False)
 
@@ -55,8 +55,10 @@ def test_sonar_reads_the_nearest_hit_in_each_cone_from_the_transducer() -> None:
     assert heard == {10.0}  # the only cone (-5 to 25 degrees) that holds the 9-degree beam
     ten = readings[angles.index(10.0)]
     # the transducer sits 0.2 m out along 10 degrees: a little under 1.2 - 0.2 short
-    expected = math.dist((1.2 * math.cos(BEAMS[ahead]), 1.2 * math.sin(BEAMS[ahead])),
-                         (0.2 * math.cos(math.radians(10)), 0.2 * math.sin(math.radians(10))))  # fmt: skip
+    expected = math.dist(
+        (1.2 * math.cos(BEAMS[ahead]), 1.2 * math.sin(BEAMS[ahead])),
+        (0.2 * math.cos(math.radians(10)), 0.2 * math.sin(math.radians(10))),
+    )
     assert ten == pytest.approx(expected)
     assert ten == pytest.approx(1.0, abs=0.01)
 
@@ -72,7 +74,7 @@ def test_sonar_refuses_a_lidar_that_misses_a_cone_or_falls_short() -> None:
     front = np.linspace(-math.pi / 2, math.pi / 2, 60)  # IR-SIM's default: a half circle
     with pytest.raises(SonarError, match="-130 degree transducer"):
         SonarRing(SonarConfig(), front, offset=0.2, lidar_range_max=5.2, robot="robot_0")
-    with pytest.raises(SonarError, match="robot_0: the lidar reaches 3.0 m"):
+    with pytest.raises(SonarError, match=r"robot_0: the lidar reaches 3\.0 m"):
         SonarRing(SonarConfig(), BEAMS, offset=0.2, lidar_range_max=3.0, robot="robot_0")
 
 
@@ -138,7 +140,9 @@ def test_markers_are_read_from_the_custom_block_and_bad_ones_named() -> None:
     with pytest.raises(WorldFileError, match=r"markers\[1\].at must be two finite numbers"):
         read_markers({"groundcomm": {"markers": [{"id": 1, "at": [0, 0]}, {"id": 2, "at": [1]}]}})
     with pytest.raises(WorldFileError, match="repeated marker id"):
-        read_markers({"groundcomm": {"markers": [{"id": 1, "at": [0, 0]}, {"id": 1, "at": [1, 1]}]}})
+        read_markers(
+            {"groundcomm": {"markers": [{"id": 1, "at": [0, 0]}, {"id": 1, "at": [1, 1]}]}}
+        )
     with pytest.raises(WorldFileError, match="unknown key"):
         read_markers({"groundcomm": {"goals": []}})
     with pytest.raises(WorldFileError, match="no built-in world 'nowhere'"):
