@@ -115,8 +115,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         robot = told[0]
         reached = result.outcomes[robot].found_at
         assert reached is not None
-        control = run_task(
-            args.seed, args.mapping_time, reached, params=params, muted=frozenset({robot})
+        control = run_task(  # up to the step at which the told robot saw it, included
+            args.seed,
+            args.mapping_time,
+            reached + result.host.dt,
+            params=params,
+            muted=frozenset({robot}),
         )
         outcome = control.outcomes[robot]
         verdict = "did not" if outcome.found_at is None else f"did, at {outcome.found_at:.1f} s"

@@ -152,6 +152,7 @@ class IrsimHost:
         self.dt = float(self.env.step_time)
         self.features, self.goal_marker = read_markers(self.env.env_config.parse.get("custom"))
         self.goal: Marker | None = None  # shown with show_goal (the task begins)
+        self.goal_seen_at: dict[int, float] = {}  # robot -> host time it first saw the goal
         self.radio = Radio(self.config.radio, radio_rng)
         self.step_index = 0
         self.invalid_actions: Counter[int] = Counter()
@@ -250,7 +251,8 @@ class IrsimHost:
         return np.array(points, dtype=np.float64).reshape(-1, 2)
 
     def show_goal(self, at: tuple[float, float] | None = None) -> Marker:
-        """Put the goal marker in the arena: at the world file's place, or at ``at``."""
+        """Put the goal marker in the arena: at the world file's place, or at ``at``.
+        ``goal_seen_at`` then records when each robot first perceives it."""
         if at is None:
             if self.goal_marker is None:
                 raise ValueError(f"{self.path}: the world file places no goal")
@@ -258,6 +260,7 @@ class IrsimHost:
         else:
             gid = self.goal_marker.id if self.goal_marker is not None else 0
             self.goal = Marker(gid, "goal", float(at[0]), float(at[1]))
+        self.goal_seen_at = {}
         return self.goal
 
     def hide_goal(self) -> None:
@@ -331,6 +334,8 @@ class IrsimHost:
                 else:
                     mk = marks[j - n]
                     markers[i].append({"id": mk.id, "kind": mk.kind, "x": x, "y": y})
+                    if mk.kind == "goal":
+                        self.goal_seen_at.setdefault(robot.id, self.t)
         return peers, markers
 
     def _observation(

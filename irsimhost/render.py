@@ -93,17 +93,19 @@ def render_end_state(
         )
     if host.goal is not None:
         world_ax.plot(host.goal.x, host.goal.y, "*", color="gold", mec="k", ms=16)
-    seen: dict[tuple[int, int, int], int] = {}
+    first: dict[int, tuple[float, float, int]] = {}  # label -> where first drawn, holders
     for robot_id in host.ids:
         for g in groundings(host, robot_id):
-            key = (g["label"], round(g["wx"] * 2), round(g["wy"] * 2))
-            seen[key] = seen.get(key, 0) + 1
-            world_ax.plot(g["wx"], g["wy"], "o", ms=9, mfc="none", mec=_colour(g["label"]), mew=2)
-    for (label, kx, ky), holders in seen.items():
+            colour = _colour(g["label"])
+            world_ax.plot(g["wx"], g["wy"], "o", ms=9, mfc="none", mec=colour, mew=2)
+            x, y, holders = first.get(g["label"], (g["wx"], g["wy"], 0))
+            if math.hypot(g["wx"] - x, g["wy"] - y) <= 0.5:  # the same place (KB-5)
+                first[g["label"]] = (x, y, holders + 1)
+    for label, (x, y, holders) in first.items():
         note = f"{label}" + (f" x{holders}" if holders > 1 else "")
         world_ax.annotate(
             note,
-            (kx / 2, ky / 2),
+            (x, y),
             xytext=(6, -10),
             textcoords="offset points",
             fontsize=7,

@@ -9,9 +9,11 @@ The run has two phases, as an iteration of the project's experiments has:
    until every robot has found it. A robot that sees the goal stops there and tells
    the others (GR-1); a robot that understands the reference (GR-5) drives to it.
 
-The result says, per robot, when it was told and when it found the goal, and so how it
-learnt where the goal was: ``found_itself``, ``told_and_reached``, ``told_not_reached``
-or ``not_learnt`` (the project's experiment runner's categories). ``muted`` robots never
+The result says, per robot, when it was told (the agent's ``told_at``: when it understood
+a reference, which the port does not show) and when it found the goal (when the host
+first showed it the goal marker), and so how it learnt where the goal was:
+``found_itself``, ``told_and_reached``, ``told_not_reached`` or ``not_learnt`` (the
+project's experiment runner's categories). ``muted`` robots never
 hear the goal broadcast (``RadioConfig.goal_muted``): the untold control of a robot.
 """
 
@@ -83,13 +85,13 @@ def run_task(
     found: dict[int, float] = {}
 
     def watch(h: IrsimHost) -> bool:
-        elapsed = round(h.t - start, 9)
         for robot_id in h.ids:
             agent = h.agent(robot_id)
-            if getattr(agent, "told_at", None) is not None and robot_id not in told:
-                told[robot_id] = elapsed
-            if getattr(agent, "found_goal", False) and robot_id not in found:
-                found[robot_id] = elapsed
+            told_at = getattr(agent, "told_at", None)
+            if told_at is not None and robot_id not in told:
+                told[robot_id] = round(float(told_at) - start, 9)
+            if robot_id in h.goal_seen_at and robot_id not in found:
+                found[robot_id] = round(h.goal_seen_at[robot_id] - start, 9)
         return len(found) == len(h.ids)
 
     host.run(task_time, until=watch)

@@ -17,8 +17,8 @@ LIDAR = {
     "name": "lidar2d",
     "range_min": 0.05,
     "range_max": 5.2,
-    "angle_range": 6.2308254,
-    "number": 120,
+    "angle_range": 6.1784655,
+    "number": 60,
 }
 
 

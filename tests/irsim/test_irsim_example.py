@@ -58,10 +58,10 @@ def test_a_told_robot_reaches_the_goal_and_the_same_robot_untold_does_not(
     robot = reached[0]
     outcome = told.outcomes[robot]
     assert outcome.told_at is not None and outcome.found_at is not None
-    untold = run_task(
+    untold = run_task(  # up to the step at which the told robot saw the goal, included
         DEFAULT_SEED,
         DEFAULT_MAPPING_TIME,
-        outcome.found_at,
+        outcome.found_at + told.host.dt,
         params=PARAMS,
         muted=frozenset({robot}),
     )
