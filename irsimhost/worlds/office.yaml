@@ -29,9 +29,9 @@ robot:
     vel_max: [0.5, 1.5]
     color: cycle
     sensors:
-      # 60 beams all round (6 degrees apart: five in each 30-degree sonar cone), ranges
+      # 120 beams all round (3 degrees apart: ten in each 30-degree sonar cone), ranges
       # from the robot's centre; 5.2 m is the sonar's 5 m from the body plus the radius
-      - {name: lidar2d, range_min: 0.05, range_max: 5.2, angle_range: 6.1784655, number: 60}
+      - {name: lidar2d, range_min: 0.05, range_max: 5.2, angle_range: 6.2308254, number: 120}
     plot: {show_trajectory: true}
 
 obstacle:

@@ -95,6 +95,7 @@ def test_the_goal_is_seen_close_up_once_shown(tmp_path: Path) -> None:
     (goal,) = seen[1]
     assert goal["kind"] == "goal" and goal["id"] == 0
     assert (goal["x"], goal["y"]) == pytest.approx(host.frame(0).to_own(3.5, 1.0))
+    assert host.goal_seen_at == {0: 0.1}  # when the host first showed it the goal
 
 
 def test_drive_moves_the_robot_and_a_wall_blocks_it(tmp_path: Path) -> None:
