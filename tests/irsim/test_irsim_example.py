@@ -38,7 +38,10 @@ def test_the_run_is_bounded_and_every_message_validates(told: TaskResult) -> Non
     assert all(check_message(m.message) is None for m in host.radio.log)
     assert host.radio.dropped == 0 and not host.invalid_actions
     kinds = {m.message["type"] for m in host.radio.log}
-    assert {"LABEL_MEETING_START", "LABEL_MEETING_ACCEPT", "DEMO_LOC", "GOAL"} <= kinds
+    # they met, demonstrated a grounding (offer, follow, "this is it", a verdict) and told
+    assert {"LABEL_MEETING_START", "LABEL_MEETING_ACCEPT", "DEMO_LOC", "WILL_FOLLOW"} <= kinds
+    assert {"THIS_IS_LOC", "GOAL"} <= kinds
+    assert kinds & {"LOC_LABELLED", "LOC_OVERRIDE", "LOC_FORGET"}
 
 
 def test_a_meeting_grounding_is_shared(told: TaskResult) -> None:
@@ -65,6 +68,9 @@ def test_a_told_robot_reaches_the_goal_and_the_same_robot_untold_does_not(
         params=PARAMS,
         muted=frozenset({robot}),
     )
+    # the same seed: the same run, message for message, until the goal appeared
+    before = [m for m in told.host.radio.log if m.t < told.goal_shown_at]
+    assert [m for m in untold.host.radio.log if m.t < untold.goal_shown_at] == before
     again = untold.outcomes[robot]
     assert again.told_at is None  # it never heard the goal broadcast
     assert again.found_at is None, f"untold, robot {robot} found the goal at {again.found_at} s"
