@@ -13,6 +13,7 @@ that was told deaf to the goal broadcast, to show what being told was worth to i
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections import Counter
 from collections.abc import Sequence
@@ -97,8 +98,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="rerun with the first told robot deaf to the goal broadcast",
     )
     args = parser.parse_args(argv)
-    if args.mapping_time < 0 or args.task_time <= 0:
-        parser.error("--mapping-time must be >= 0 and --task-time > 0")
+    finite = math.isfinite(args.mapping_time) and math.isfinite(args.task_time)
+    if not finite or args.mapping_time < 0 or args.task_time <= 0:
+        parser.error("--mapping-time must be a number >= 0 and --task-time one > 0")
     params = {"reference": args.reference}
     result = run_task(args.seed, args.mapping_time, args.task_time, params=params)
     _report(result)
