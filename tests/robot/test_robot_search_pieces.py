@@ -106,9 +106,16 @@ def test_echoes_of_mapped_walls_are_left_to_the_planner() -> None:
     assert robot._unmapped_echoes(sonar)[3] == 0.2
 
 
-def test_an_indexical_reference_is_sent_only_when_it_names_a_place_near_the_goal() -> None:
-    def finder(reference: str, grounding_at: tuple[float, float]) -> list[str]:
-        robot = RobotAgent(1, np.random.default_rng(0), RobotConfig(reference=reference))
+def test_the_finder_always_tells_and_with_tell_radius_only_near_the_goal() -> None:
+    """GR-1: by default (the paper's rule) the finder broadcasts its grounding nearest
+    the goal wherever it lies; with `tell_radius` set, an indexical reference only when
+    that grounding lies that close to the goal."""
+
+    def finder(
+        reference: str, grounding_at: tuple[float, float], tell_radius: float | None = 1.5
+    ) -> list[str]:
+        config = RobotConfig(reference=reference, tell_radius=tell_radius)
+        robot = RobotAgent(1, np.random.default_rng(0), config)
         robot.hook({"hook": "create_grounding", "x": grounding_at[0], "y": grounding_at[1]})
         robot.hook({"hook": "create_grounding", "x": -3.0, "y": 3.0})
         obs = {
@@ -125,3 +132,5 @@ def test_an_indexical_reference_is_sent_only_when_it_names_a_place_near_the_goal
     assert finder("indexical", (1.5, 0.5)) == ["GOAL"]  # 0.86 m from the goal
     assert finder("indexical", (3.0, 1.0)) == []  # 2.4 m: the hint would mislead
     assert finder("symbolic", (3.0, 1.0)) == ["GOAL"]  # symbolic locates the goal itself
+    assert finder("indexical", (3.0, 1.0), tell_radius=None) == ["GOAL"]  # the paper's rule
+    assert RobotConfig().tell_radius is None
