@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from refagent.brain import GridConfig, PlannerConfig
+from refagent.brain.entropy import DEFAULT_READING, ENTROPY_READINGS
 from refagent.protocol import ProtocolParams
 
 from .strategies import STRATEGIES, strategy_names
@@ -41,6 +42,8 @@ class RobotConfig:
         entropy_period: seconds between two entropy checks (paper: 10 s).
         entropy_box_cells: side of the entropy box in cells (paper: 15).
         entropy_min_known_share: share of the box that must be known for a reading.
+        entropy_reading: how the box's free, occupied and unknown cells make the entropy,
+            one of ENTROPY_READINGS (refagent.brain.entropy; GS-2 names the default).
         feature_range: a feature marker this close is grounded (paper: 2 m).
         give_up_time: seconds after which a robot stops searching (paper: 10 min).
         max_speed: forward speed limit, m/s (Pioneer default 0.5).
@@ -79,6 +82,7 @@ class RobotConfig:
     entropy_period: float = 10.0
     entropy_box_cells: int = 15
     entropy_min_known_share: float = 0.5
+    entropy_reading: str = DEFAULT_READING
     feature_range: float = 2.0
     give_up_time: float = 600.0
     max_speed: float = 0.5
@@ -133,6 +137,13 @@ class RobotConfig:
             raise RobotConfigError("entropy_min_known_share must lie in [0, 1]")
         if self.entropy_box_cells < 1 or self.entropy_box_cells % 2 == 0:
             raise RobotConfigError("entropy_box_cells must be an odd number of at least 1")
+        if not isinstance(self.entropy_reading, str) or (
+            self.entropy_reading not in ENTROPY_READINGS
+        ):
+            raise RobotConfigError(
+                f"entropy_reading must be one of {list(ENTROPY_READINGS)}, "
+                f"got {self.entropy_reading!r}"
+            )
         for name in ("max_speed", "max_turn", "entropy_period", "map_period", "replan_period"):
             if getattr(self, name) <= 0:
                 raise RobotConfigError(f"{name} must be greater than 0")

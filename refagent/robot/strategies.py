@@ -44,7 +44,8 @@ from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from refagent.brain import OccupancyGrid, spatial_entropy
+from refagent.brain import OccupancyGrid
+from refagent.brain.entropy import spatial_entropy
 
 if TYPE_CHECKING:  # config imports this module for its validation
     from .config import RobotConfig
@@ -176,7 +177,8 @@ class LabelAtMeeting:
 
 class SpatialEntropy:
     """Label-spatial-entropy: every ``entropy_period`` seconds, ground the robot's spot
-    when the entropy of the map box around it exceeds ``entropy_threshold``.
+    when the entropy of the map box around it, computed under the named
+    ``entropy_reading`` (GS-2), exceeds ``entropy_threshold``.
 
     A check due while a conversation is held is skipped, not postponed: the period
     restarts from it. The first check is at the robot's first step.
@@ -203,6 +205,7 @@ class SpatialEntropy:
             y,
             box_cells=cfg.entropy_box_cells,
             min_known_share=cfg.entropy_min_known_share,
+            reading=cfg.entropy_reading,
         )
         if entropy > cfg.entropy_threshold:
             return (GroundingPlace(x, y, "entropy"),)
