@@ -33,8 +33,10 @@ density of a short run can be read next to that of the long one.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import signal
 import sys
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
@@ -120,6 +122,7 @@ def run_study(
     arms: Sequence[Arm] = ARMS,
     preset: str | Path = PRESET,
     iterations: int | None = None,
+    show_progress: bool = True,
 ) -> bool:
     """Run every arm not yet complete in ``out/<arm>`` (with `iterations` per trial
     instead of the file's, if given); True when all are complete."""
@@ -130,7 +133,8 @@ def run_study(
         base = base.with_(iterations=iterations)
     complete = True
     for arm in arms:
-        summary = run_experiment(arm_spec(base, arm), out / arm.name, workers=workers)
+        spec = arm_spec(base, arm)
+        summary = run_experiment(spec, out / arm.name, workers, show_progress=show_progress)
         print(f"{arm.name}: {summary.ran} trial(s) run, {summary.already_done} already "
               f"stored, {len(summary.failed)} failed, of {summary.total}")  # fmt: skip
         complete = complete and summary.complete and not summary.failed
@@ -293,6 +297,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         if args.command == "run":
+            _stop_on_sigterm()
             if args.workers < 1:
                 print("error: --workers must be at least 1", file=sys.stderr)
                 return 2
@@ -305,6 +310,20 @@ def main(argv: list[str] | None = None) -> int:
     except (StoreError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("\nstopped: the finished trials are stored; run again to resume", file=sys.stderr)
+        return 130
+
+
+def _stop_on_sigterm() -> None:
+    """SIGTERM stops a run as Ctrl-C does: the runner then stops its worker processes
+    (by default Python would end at once and leave them running)."""
+
+    def stop(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    with contextlib.suppress(ValueError):  # not the main thread: leave signals alone
+        signal.signal(signal.SIGTERM, stop)
 
 
 if __name__ == "__main__":

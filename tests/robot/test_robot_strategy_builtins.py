@@ -13,6 +13,7 @@ from refagent.robot import (
     LabelAtMeeting,
     NoGrounding,
     RobotConfig,
+    RobotConfigError,
     SeenMarker,
     SpatialEntropy,
     StrategyContext,
@@ -121,6 +122,44 @@ def test_entropy_grounds_where_the_robot_stands() -> None:
     strategy = SpatialEntropy(cfg, RNG)
     places = strategy.places_to_ground(_context(cfg, pose=(0.35, -0.45, 2.0), grid=_grid(3)))
     assert places == (GroundingPlace(0.35, -0.45, "entropy"),)
+
+
+def _wall_backed_by_unknown() -> OccupancyGrid:
+    """Robot at the origin, a wall row 3 cells away with four unseen rows behind it, open
+    floor beyond (so the known map's bounding box holds the 15 x 15 box unshifted): in
+    the box 150 free cells, 15 occupied, 60 unknown."""
+    occupied = np.zeros((40, 40), dtype=bool)
+    occupied[:, 23] = True
+    known = np.ones((40, 40), dtype=bool)
+    known[:, 24:28] = False
+    return OccupancyGrid.from_occupancy(occupied, (-20, -20), known=known)
+
+
+@pytest.mark.parametrize(
+    ("reading", "grounds"),
+    [("not_free", True), ("known_only", False), ("three_class", False), ("cell_mean", False)],
+)
+def test_the_named_reading_decides_the_grounding(reading: str, grounds: bool) -> None:
+    """The same wall grounds under not_free (H(75/225) = 0.92) and under no other
+    reading: known_only H(15/165) = 0.44, three_class 0.73, and the cells are nearly
+    certain (cell_mean 0.36)."""
+    cfg = RobotConfig(strategy="spatial_entropy", entropy_reading=reading)
+    grid = _wall_backed_by_unknown()
+    expected = (GroundingPlace(0.0, 0.0, "entropy"),) if grounds else ()
+    assert SpatialEntropy(cfg, RNG).places_to_ground(_context(cfg, grid=grid)) == expected
+    value = spatial_entropy(grid, 0.0, 0.0, reading=reading)
+    assert (value > cfg.entropy_threshold) is grounds
+
+
+def test_the_default_reading_is_not_free_and_a_bad_one_is_refused() -> None:
+    assert RobotConfig().entropy_reading == "not_free"
+    cfg = RobotConfig.from_mapping(
+        {"strategy": "spatial_entropy", "entropy_reading": "three_class"}
+    )
+    assert cfg.entropy_reading == "three_class"
+    for bad in ("gs2", 3, None):
+        with pytest.raises(RobotConfigError, match=r"entropy_reading must be one of \[.*cell_mean"):
+            RobotConfig.from_mapping({"entropy_reading": bad})
 
 
 # ---- label-at-meeting and the control group ----------------------------------------
