@@ -5,7 +5,7 @@ Command line::
 
     python -m sim.entropy_study run [--out runs/entropy_readings] [--workers 1]
                                     [--iterations N]
-    python -m sim.entropy_study table [RUN_DIR]
+    python -m sim.entropy_study table [RUN_DIR] [--short SHORT_RUN_DIR]
 
 ``run`` takes the experiment file ``sim/presets/entropy_readings.toml`` (teams, arena,
 layout, seeds, iterations, give-up time) and runs it as several arms, each an ordinary
@@ -26,20 +26,25 @@ density of a short run can be read next to that of the long one.
 - places: the density of the paper (distinct grounded places of the whole team at the
   trial's end, after the 80 cm merge: ``sim.experiment.metrics.density``), mean with its
   95 % interval over seeds;
-- the learning curve: groundings made in each iteration (mean over seeds), and which
-  strategy has made the most after 1, 2, 4, ... iterations.
+- the learning curve: groundings made in each iteration (mean over seeds), and the
+  held groundings per robot at the end;
+- the ranking of the three strategies per team size and entropy reading: by places at
+  the end (and at the end of the short study given with ``--short``), and by
+  groundings made after 1, 2, 4, ... iterations.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
+import itertools
 import json
 import math
 import signal
 import sys
 from collections import defaultdict
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -218,8 +223,9 @@ def _checkpoints(n: int) -> list[int]:
     return [*points, n] if n else []
 
 
-def format_tables(results: Sequence[ArmResult]) -> str:
-    """The study's tables as Markdown (see the module docstring)."""
+def format_tables(results: Sequence[ArmResult], short: Sequence[ArmResult] | None = None) -> str:
+    """The study's tables as Markdown (see the module docstring); `short`, the results
+    of the same study run for fewer iterations, adds the ranking by places after it."""
     if not results:
         return "no stored results\n"
     teams = sorted({r.team for r in results})
@@ -254,25 +260,30 @@ def format_tables(results: Sequence[ArmResult]) -> str:
             curve = " ".join(f"{v:.1f}" for v in r.mean_curve())
             held = sum(h[-1] for h in r.held) / len(r.held)
             lines.append(f"| {name} | {t} | {curve} | {held:.1f} |")
-    lines += ["", "Most groundings made after k iterations (mean over seeds), per team "
-              "size, for each entropy row against the two other strategies:", ""]  # fmt: skip
+    short_by_key = {(r.arm.name, r.strategy, r.team): r for r in short or ()}
+    short_iters = max((len(c) for r in short or () for c in r.curve), default=0)
     points = _checkpoints(iters)
-    lines += ["| entropy row | robots | " + " | ".join(f"k={k}" for k in points) + " |",
-              "|---|---|" + "---|" * len(points)]  # fmt: skip
+    heads = ["places, end"]
+    if short_by_key:
+        heads.append(f"places after {short_iters} it.")
+    heads += [f"made, k={k}" for k in points]
+    lines += ["", "Ranking of the three strategies (means over seeds; LM label-at-meeting, "
+              "EF environment feature, SE spatial entropy under the row's reading): by "
+              "distinct places at the end"
+              + (" and after the short run" if short_by_key else "")
+              + ", and by groundings made after k iterations:", "",
+              "| entropy row | robots | " + " | ".join(heads) + " |",
+              "|---|---|" + "---|" * len(heads)]  # fmt: skip
     entropy_rows = [(a, s, n) for (a, s), n in rows if s == "spatial_entropy"]
     for t in teams:
-        others = [by_key[(a, s, t)] for (a, s), _ in rows
-                  if s != "spatial_entropy" and (a, s, t) in by_key]  # fmt: skip
-        for arm, strategy, name in entropy_rows:
-            mine = by_key.get((arm, strategy, t))
-            if mine is None:
-                continue
-            ranks = []
+        for arm, _, name in entropy_rows:
+            ranks = [_ranking(by_key, arm, t, _places)]
+            if short_by_key:
+                ranks.append(_ranking(short_by_key, arm, t, _places))
             for k in points:
-                totals = {r.strategy: sum(r.mean_curve()[:k]) for r in [*others, mine]}
-                order = sorted(totals, key=lambda s: -totals[s])
-                ranks.append(" > ".join(_SHORT[s] for s in order))
-            lines.append(f"| {name} | {t} | " + " | ".join(ranks) + " |")
+                ranks.append(_ranking(by_key, arm, t, functools.partial(_made_by, k=k)))
+            if ranks[0]:
+                lines.append(f"| {name} | {t} | " + " | ".join(ranks) + " |")
     wall = sum(r.wall_seconds for r in results)
     lines += ["", f"Trial time summed over the stored trials: {wall / 60:.1f} min "
               "(one worker)."]  # fmt: skip
@@ -280,6 +291,33 @@ def format_tables(results: Sequence[ArmResult]) -> str:
 
 
 _SHORT = {"label_at_meeting": "LM", "environment_feature": "EF", "spatial_entropy": "SE"}
+
+
+def _places(result: ArmResult) -> float:
+    return sum(result.places) / len(result.places)
+
+
+def _made_by(result: ArmResult, k: int) -> float:
+    return sum(result.mean_curve()[:k])
+
+
+def _ranking(
+    by_key: Mapping[tuple[str, str, int], ArmResult],
+    entropy_arm: str,
+    team: int,
+    measure: Callable[[ArmResult], float],
+) -> str:
+    """The three strategies ordered by `measure`, most first ("LM > SE = EF"), the
+    spatial entropy of `entropy_arm` against the two others; "" if one is missing."""
+    group = [r for (a, s, t), r in by_key.items()
+             if t == team and (a == entropy_arm if s == "spatial_entropy" else True)]  # fmt: skip
+    if len({r.strategy for r in group}) < 3:
+        return ""
+    scored = sorted(((measure(r), _SHORT[r.strategy]) for r in group), key=lambda v: -v[0])
+    text = scored[0][1]
+    for (before, _), (value, label) in itertools.pairwise(scored):
+        text += (" = " if math.isclose(value, before) else " > ") + label
+    return text
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -294,6 +332,8 @@ def main(argv: list[str] | None = None) -> int:
                      help="iterations per trial instead of the file's")  # fmt: skip
     table = sub.add_parser("table", help="print the comparison tables of a stored study")
     table.add_argument("run_dir", type=Path, nargs="?", default=Path("runs") / PRESET)
+    table.add_argument("--short", type=Path, default=None,
+                       help="the study run with fewer iterations (run --iterations)")  # fmt: skip
     args = parser.parse_args(argv)
     try:
         if args.command == "run":
@@ -305,7 +345,8 @@ def main(argv: list[str] | None = None) -> int:
                                  iterations=args.iterations)  # fmt: skip
             print(format_tables(collect(args.out)), end="")
             return 0 if complete else 1
-        print(format_tables(collect(args.run_dir)), end="")
+        short = collect(args.short) if args.short is not None else None
+        print(format_tables(collect(args.run_dir), short), end="")
         return 0
     except (StoreError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -8,7 +8,15 @@ from pathlib import Path
 
 import pytest
 
-from sim.entropy_study import ARMS, arm_spec, collect, format_tables, main, run_study
+from sim.entropy_study import (
+    ARMS,
+    ArmResult,
+    arm_spec,
+    collect,
+    format_tables,
+    main,
+    run_study,
+)
 from sim.experiment import ResultStore, load_spec
 
 TINY = """
@@ -88,5 +96,30 @@ def test_a_short_study_is_the_first_iterations_of_the_long_one(
         assert [c[:1] for c in long[(short.arm.name, short.strategy)].curve] == short.curve
     assert main(["table", str(short_run)]) == 0
     assert "1 iteration(s) per trial" in capsys.readouterr().out
+    assert main(["table", str(long_run), "--short", str(short_run)]) == 0
+    out = capsys.readouterr().out
+    assert "2 iteration(s) per trial" in out and "places after 1 it." in out
+    assert "| entropy not_free 15 | 2 | " in out
     assert main(["run", "--iterations", "0", "--out", str(short_run)]) == 2
     assert "iterations must be at least 1" in capsys.readouterr().err
+
+
+def test_the_ranking_orders_by_places_and_marks_ties() -> None:
+    def result(arm: int, strategy: str, places: list[int], curve: list[list[int]]) -> ArmResult:
+        return ArmResult(ARMS[arm], strategy, 4, [0, 1], [sum(c) for c in curve], places,
+                         curve, [[1.0] * len(c) for c in curve], 1.0)  # fmt: skip
+
+    results = [
+        result(0, "label_at_meeting", [4, 6], [[3, 1], [1, 1]]),
+        result(0, "environment_feature", [9, 9], [[9, 0], [9, 0]]),
+        result(1, "spatial_entropy", [5, 5], [[0, 4], [0, 8]]),
+    ]
+    text = format_tables(results)
+    # places: EF 9, LM 5 = SE 5; made after 1 iteration: EF 9 > LM 2 > SE 0; after 2
+    # iterations: EF 9 > SE 6 > LM 3
+    rows = [line for line in text.splitlines() if line.startswith("| entropy not_free 15 | 4")]
+    row = rows[-1]  # the ranking table comes after the learning curves
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[2] in ("EF > LM = SE", "EF > SE = LM")
+    assert cells[3:] == ["EF > LM > SE", "EF > SE > LM"]
+    assert "| label_at_meeting | 3.0 | 5.0 [-7.7, 17.7] |" in text
