@@ -285,7 +285,7 @@ def format_tables(results: Sequence[ArmResult], short: Sequence[ArmResult] | Non
             if ranks[0]:
                 lines.append(f"| {name} | {t} | " + " | ".join(ranks) + " |")
     wall = sum(r.wall_seconds for r in results)
-    lines += ["", f"Trial time summed over the stored trials: {wall / 60:.1f} min "
+    lines += ["", f"Wall time of the stored trials, summed: {wall / 60:.1f} min "
               "(one worker)."]  # fmt: skip
     return "\n".join(lines) + "\n"
 
