@@ -4,7 +4,7 @@ spatial entropy the strategy with the most groundings, as the seed paper reports
 Command line::
 
     python -m sim.entropy_study run [--out runs/entropy_readings] [--workers 1]
-                                    [--iterations N]
+                                    [--iterations N] [--arms ARM ...]
     python -m sim.entropy_study table [RUN_DIR] [--short SHORT_RUN_DIR]
 
 ``run`` takes the experiment file ``sim/presets/entropy_readings.toml`` (teams, arena,
@@ -330,6 +330,8 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--experiment", default=PRESET, help="the experiment file (a preset)")
     run.add_argument("--iterations", type=int, default=None,
                      help="iterations per trial instead of the file's")  # fmt: skip
+    run.add_argument("--arms", nargs="+", default=None, choices=[a.name for a in ARMS],
+                     help="run only these arms (default: all)")  # fmt: skip
     table = sub.add_parser("table", help="print the comparison tables of a stored study")
     table.add_argument("run_dir", type=Path, nargs="?", default=Path("runs") / PRESET)
     table.add_argument("--short", type=Path, default=None,
@@ -341,8 +343,9 @@ def main(argv: list[str] | None = None) -> int:
             if args.workers < 1:
                 print("error: --workers must be at least 1", file=sys.stderr)
                 return 2
-            complete = run_study(args.out, args.workers, preset=args.experiment,
-                                 iterations=args.iterations)  # fmt: skip
+            arms = [a for a in ARMS if args.arms is None or a.name in args.arms]
+            complete = run_study(args.out, args.workers, arms, args.experiment,
+                                 args.iterations)  # fmt: skip
             print(format_tables(collect(args.out)), end="")
             return 0 if complete else 1
         short = collect(args.short) if args.short is not None else None
