@@ -100,6 +100,7 @@ CHANGED = {
     "entropy_period": 3.0,
     "entropy_box_cells": 7,
     "entropy_min_known_share": 0.1,
+    "entropy_reading": "three_class",
     "feature_range": 0.5,
     "protocol": {"epsilon": 0.3, "meeting_range": 2.0, "cooldown": 5.0},
 }
