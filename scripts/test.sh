@@ -2,7 +2,8 @@
 # Sets up the environment and runs every check: lint, types, tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh test,docs,irsim
+# fast: the compiled kernels, so that the tests compare them with the numpy reference
+bash scripts/setup.sh test,docs,irsim,fast
 echo "== ruff"
 .venv/bin/ruff check .
 echo "== mypy"

@@ -24,6 +24,7 @@ __all__ = [
     "SUBCELLS",
     "BeamTemplate",
     "TemplateSet",
+    "TemplateTable",
     "angle_bin",
     "apex_margin",
     "beam_template",
@@ -56,12 +57,45 @@ class TemplateSet:
         self._key = (resolution, beam_width, reach)
         self._by_bin: dict[tuple[int, int, int], BeamTemplate] = {}
 
+        self._table: TemplateTable | None = None
+
     def get(self, angle_bin: int, sub_i: int, sub_j: int) -> BeamTemplate:
         key = (angle_bin, sub_i, sub_j)
         tpl = self._by_bin.get(key)
         if tpl is None:
             tpl = self._by_bin[key] = beam_template(angle_bin, sub_i, sub_j, *self._key)
         return tpl
+
+    def table(self) -> TemplateTable:
+        """Every template of the set in flat arrays (built once, on first call)."""
+        if self._table is None:
+            tpls = [
+                self.get(b, si, sj)
+                for b in range(ANGLE_BINS)
+                for si in range(SUBCELLS)
+                for sj in range(SUBCELLS)
+            ]
+            start = np.zeros(len(tpls) + 1, dtype=np.int64)
+            start[1:] = np.cumsum([t.di.size for t in tpls])
+            self._table = TemplateTable(
+                start,
+                np.concatenate([t.di for t in tpls]),
+                np.concatenate([t.dj for t in tpls]),
+                np.concatenate([t.dist for t in tpls]),
+            )
+        return self._table
+
+
+@dataclass(frozen=True)
+class TemplateTable:
+    """All templates of a `TemplateSet`, concatenated: template ``k = (angle_bin *
+    SUBCELLS + sub_i) * SUBCELLS + sub_j`` is ``start[k] .. start[k + 1]`` of the arrays
+    (for code that cannot look templates up in a dict, the compiled kernels)."""
+
+    start: IntArray
+    di: IntArray
+    dj: IntArray
+    dist: FloatArray
 
 
 @lru_cache(maxsize=64)

@@ -35,7 +35,6 @@ Array layout: arrays returned by this module are indexed ``[ix, iy]`` (x first),
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -44,7 +43,8 @@ from enum import IntEnum
 import numpy as np
 import numpy.typing as npt
 
-from refagent.brain.beams import SUBCELLS, angle_bin, apex_margin, beam_templates
+from refagent.brain import kernels
+from refagent.brain.beams import apex_margin, beam_templates
 from refagent.brain.raster import inflate
 
 FloatArray = npt.NDArray[np.float64]
@@ -387,69 +387,41 @@ class OccupancyGrid:
         # changed, so the candidates need cover no more
         touched_width = min(width, max(cfg.free_width, cfg.hit_width))
         templates = beam_templates(res, touched_width, max_r + half_t)
-        cells_i: list[IntArray] = []
-        cells_j: list[IntArray] = []
-        apex_i: list[int] = []
-        apex_j: list[int] = []
-        per_beam: list[tuple[float, float, float, float, float, float]] = []
-        counts: list[int] = []
-        for a, r in zip(ang.tolist(), rng.tolist(), strict=True):
-            phi = theta + a
-            cos_phi, sin_phi = math.cos(phi), math.sin(phi)
-            sx = x + mount * cos_phi
-            sy = y + mount * sin_phi
-            ci, cj = math.floor(sx / res), math.floor(sy / res)
-            sub_i = min(SUBCELLS - 1, int((sx / res - ci) * SUBCELLS))
-            sub_j = min(SUBCELLS - 1, int((sy / res - cj) * SUBCELLS))
-            echo = r < max_r
-            reach = r + half_t if echo else clear
-            tpl = templates.get(angle_bin(phi), sub_i, sub_j)
-            n = bisect.bisect_right(tpl.dist_list, reach + margin)
-            cells_i.append(tpl.di[:n])
-            cells_j.append(tpl.dj[:n])
-            apex_i.append(ci)
-            apex_j.append(cj)
-            counts.append(n)
-            # apex, axis, echo range (inf for none), end of the free part
-            per_beam.append(
-                (
-                    sx,
-                    sy,
-                    cos_phi,
-                    sin_phi,
-                    r if echo else math.inf,
-                    r - half_t if echo else clear,
-                )
-            )
-        if sum(counts) == 0:
-            return
-        repeat = np.array(counts)
-        all_i = np.concatenate(cells_i) + np.repeat(np.array(apex_i, dtype=np.int64), repeat)
-        all_j = np.concatenate(cells_j) + np.repeat(np.array(apex_j, dtype=np.int64), repeat)
-        p = np.array(per_beam, dtype=np.float64).repeat(repeat, axis=0)
-        dx = (all_i + 0.5) * res - p[:, 0]
-        dy = (all_j + 0.5) * res - p[:, 1]
-        dist = np.sqrt(dx * dx + dy * dy)
-        along = dx * p[:, 2] + dy * p[:, 3]
         free_half = min(half, cfg.free_width / 2.0)
-        free = (along >= dist * math.cos(free_half)) & (dist < p[:, 5])
-        # only the arc near the axis gains occupancy (see `_fuse_beams`)
-        occ = (along >= dist * math.cos(hit_half)) & (np.abs(dist - p[:, 4]) <= half_t + 1e-9)
-        delta = np.where(free, cfg.logodds_free, 0.0) + np.where(occ, cfg.logodds_occupied, 0.0)
-        if not delta.any():
+        # each beam's candidates (the prefix of its template out to its reach), classified:
+        # free in the free cone short of the echo; only the arc near the axis gains
+        # occupancy (see `_fuse_beams`)
+        all_i, all_j, delta = kernels.sonar_evidence(
+            templates,
+            x,
+            y,
+            theta,
+            ang,
+            rng,
+            kernels.Beams(
+                max_r,
+                mount,
+                res,
+                half_t,
+                clear,
+                margin,
+                math.cos(free_half),
+                math.cos(hit_half),
+                half_t + 1e-9,
+                cfg.logodds_free,
+                cfg.logodds_occupied,
+            ),
+        )
+        if delta.size == 0 or not delta.any():
             return
-        # summed over the box of all candidates, untouched ones included: their zero adds
-        # nothing, and clipping a cell already within the clamps leaves it as it is, so
-        # this equals summing the touched cells only, without selecting them first
         i_lo, i_hi = int(all_i.min()), int(all_i.max())
         j_lo, j_hi = int(all_j.min()), int(all_j.max())
         self.ensure_cells(i_lo, j_lo, i_hi, j_hi)
-        wnx, wny = i_hi - i_lo + 1, j_hi - j_lo + 1
-        flat = (all_i - i_lo) * wny + (all_j - j_lo)
-        total = np.bincount(flat, weights=delta, minlength=wnx * wny)
         ox, oy = i_lo - self._i0, j_lo - self._j0
-        window = self._lo[ox : ox + wnx, oy : oy + wny]
-        np.clip(window + total.reshape(wnx, wny), cfg.logodds_min, cfg.logodds_max, out=window)
+        window = self._lo[ox : ox + i_hi - i_lo + 1, oy : oy + j_hi - j_lo + 1]
+        kernels.add_evidence(
+            window, all_i, all_j, delta, i_lo, j_lo, cfg.logodds_min, cfg.logodds_max
+        )
         self.version += 1
 
     def _fuse_beams(
@@ -546,15 +518,11 @@ class OccupancyGrid:
         i_lo, j_lo = self.world_to_cell(x - radius, y - radius)
         i_hi, j_hi = self.world_to_cell(x + radius, y + radius)
         self.ensure_cells(i_lo, j_lo, i_hi, j_hi)
-        ci = np.arange(i_lo, i_hi + 1)
-        cj = np.arange(j_lo, j_hi + 1)
-        dx = (ci + 0.5) * res - x
-        dy = (cj + 0.5) * res - y
-        inside = (dx[:, None] ** 2 + dy[None, :] ** 2) <= radius * radius
         ci_own, cj_own = self.world_to_cell(x, y)
-        inside[ci_own - i_lo, cj_own - j_lo] = True  # the cell it stands in, however small
         sub = self._lo[i_lo - self._i0 : i_hi - self._i0 + 1, j_lo - self._j0 : j_hi - self._j0 + 1]
-        sub[inside] = self.config.logodds_min
+        kernels.fill_disk(
+            sub, i_lo, j_lo, x, y, radius, res, ci_own, cj_own, self.config.logodds_min
+        )
         self.version += 1
 
     def mark_occupied(self, x: float, y: float) -> None:
