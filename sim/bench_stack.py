@@ -7,7 +7,8 @@ and how the CPU time splits between the agents and the world. The project's targ
 at least 100x real time.
 
 Run ``python -m sim.bench_stack`` (options: ``--robots``, ``--seconds``, ``--layout``,
-``--strategy``, ``--seed``, ``--repeat``). ``--breakdown`` adds one more run under
+``--strategy``, ``--seed``, ``--repeat``, ``--numpy``: the brain's numpy kernels even where
+numba is installed, see refagent.brain.kernels). ``--breakdown`` adds one more run under
 cProfile and prints how its CPU time splits over mapping, planning, behaviours, the
 protocol and the world (`sim.cpu_breakdown`), and the functions that take the most.
 """
@@ -23,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from refagent.brain import kernels
 from refagent.robot import STRATEGIES, make_robot_agent
 
 from .collector import quiet_collector
@@ -136,11 +138,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repeat", type=int, default=1, help="runs; the quickest counts")
     parser.add_argument(
+        "--numpy",
+        action="store_true",
+        help="use the brain's numpy kernels even where the compiled ones are installed",
+    )
+    parser.add_argument(
         "--breakdown",
         action="store_true",
         help="add a profiled run and print where its CPU time goes",
     )
     args = parser.parse_args(argv)
+    compiled = kernels.COMPILED
+    if args.numpy:
+        kernels.select(False)
+    try:
+        _report(parser, args)
+    finally:
+        kernels.select(compiled)  # as it was: main may be called in a longer process
+    return 0
+
+
+def _report(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Run the benchmark as asked and print its figures."""
     try:
         r = run_stack_bench(
             args.robots, args.seconds, args.layout, args.strategy, args.seed, args.repeat
@@ -148,9 +167,10 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     verdict = "meets" if r["cpu_factor"] >= TARGET_REAL_TIME_FACTOR else "misses"
+    which = "compiled (numba)" if kernels.COMPILED else "numpy"
     print(
         f"{r['robots']:.0f} robots ({args.strategy}), {args.layout}, {r['seconds']:.0f} s "
-        f"simulated in {r['wall']:.1f} s wall, {r['cpu']:.1f} s CPU"
+        f"simulated in {r['wall']:.1f} s wall, {r['cpu']:.1f} s CPU; {which} brain kernels"
     )
     print(
         f"real-time factor: {r['cpu_factor']:.1f}x per CPU second ({verdict} the "
@@ -165,7 +185,6 @@ def main(argv: list[str] | None = None) -> int:
         _print_breakdown(
             profile_stack(args.robots, args.seconds, args.layout, args.strategy, args.seed)
         )
-    return 0
 
 
 def _print_breakdown(stats: pstats.Stats, top: int = 12) -> None:

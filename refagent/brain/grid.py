@@ -575,7 +575,7 @@ class OccupancyGrid:
         lo_y, hi_y = max(0, iy - cells), min(ny, iy + cells + 1)
         if lo_x >= hi_x or lo_y >= hi_y:
             return False
-        return bool((self._lo[lo_x:hi_x, lo_y:hi_y] > self._lo_occ).any())
+        return bool(self._lo[lo_x:hi_x, lo_y:hi_y].max() > self._lo_occ)  # one pass
 
     def state_at(self, x: float, y: float) -> CellState:
         """State of the cell holding ``(x, y)``; UNKNOWN outside the window."""

@@ -68,16 +68,20 @@ def smooth_path(points: Sequence[Point], blocked: BoolArray) -> list[Point]:
     """The paper's smoothing: repeatedly drop b from consecutive a-b-c when the straight
     segment a-c crosses no blocked cell, until no point can be dropped. End points stay."""
     pts = list(points)
+    # each pass checks again the shortcuts the last one refused; the map does not change
+    # meanwhile, so their answers are kept
+    refused: set[tuple[Point, Point]] = set()
     changed = True
     while changed:
         changed = False
         i = 0
         while i + 2 < len(pts):
             a, c = pts[i], pts[i + 2]
-            if segment_is_free(blocked, a[0], a[1], c[0], c[1]):
+            if (a, c) not in refused and segment_is_free(blocked, a[0], a[1], c[0], c[1]):
                 del pts[i + 1]
                 changed = True
             else:
+                refused.add((a, c))
                 i += 1
     return pts
 

@@ -13,14 +13,17 @@ of numpy arrays, so the build loops over the (about log2 of the map size) levels
 Two free leaves are joined in the graph when they share a stretch of edge (4-adjacency by
 boundary overlap; touching in a corner is not enough). An edge's *portal* is the midpoint
 of the shared stretch, and its weight is the length of the way centre -> portal -> centre,
-so a shortest leaf path is the shortest path through the portals. The search is A* in
-networkx with the straight-line distance between leaf centres as heuristic.
+so a shortest leaf path is the shortest path through the portals. The search is A*
+(networkx's algorithm step for step, on the edge lists) with the straight-line distance
+between leaf centres as heuristic.
 
 Coordinates are cell units of the blocked array (see :mod:`refagent.brain.raster`).
 """
 
 from __future__ import annotations
 
+import functools
+import heapq
 import itertools
 import math
 import operator
@@ -53,6 +56,7 @@ class QuadTree:
         graph: networkx graph on the free-leaf ids; edge data ``weight`` and ``portal``.
             Its adjacency is built node by node as it is read (a search reads little of
             it); treat the graph as read-only.
+        edges: the same adjacency as flat lists (`LeafEdges`), which the search reads.
     """
 
     shape: tuple[int, int]
@@ -63,6 +67,7 @@ class QuadTree:
     label: IntArray
     component: IntArray
     graph: Any = field(repr=False)
+    edges: LeafEdges = field(repr=False)
 
     @property
     def leaf_count(self) -> int:
@@ -92,14 +97,12 @@ class QuadTree:
             return None
         if start_leaf == goal_leaf:
             return [start_leaf]
-        cx = (self.x0 + 0.5 * self.size).tolist()
-        cy = (self.y0 + 0.5 * self.size).tolist()
+        return _astar(self.edges, self._centres, start_leaf, goal_leaf)
 
-        def heuristic(a: int, b: int) -> float:
-            return math.hypot(cx[a] - cx[b], cy[a] - cy[b])
-
-        path = nx.astar_path(self.graph, start_leaf, goal_leaf, heuristic=heuristic)
-        return [int(k) for k in cast(list[int], path)]
+    @functools.cached_property
+    def _centres(self) -> tuple[list[float], list[float]]:
+        """The leaf centres (cell units) as lists, for the search's heuristic."""
+        return (self.x0 + 0.5 * self.size).tolist(), (self.y0 + 0.5 * self.size).tolist()
 
     def raw_path(self, start: Point, goal: Point) -> list[Point] | None:
         """Unsmoothed path from ``start`` to ``goal`` (cell units, both in free leaves):
@@ -151,6 +154,53 @@ class QuadTree:
         if leaves is None:
             return None
         return funnel(start, goal, self.portals(leaves))
+
+
+def _astar(
+    edges: LeafEdges, centres: tuple[list[float], list[float]], source: int, target: int
+) -> list[int]:
+    """The leaf path networkx's ``astar_path`` finds from ``source`` to ``target`` (which
+    must be connected), with the straight line between leaf centres as heuristic: the same
+    algorithm step for step, the same queue entries and tie-breaking counter, so the same
+    path; it reads the neighbours straight from the edge arrays instead of through the
+    graph's rows (the search was mostly that overhead)."""
+    cx, cy = centres
+    gx, gy = cx[target], cy[target]
+    start, other, edge, weight = edges.start, edges.other, edges.edge, edges.weight
+    counter = itertools.count()
+    queue: list[tuple[float, int, int, float, int | None]] = [
+        (0, next(counter), source, 0, None)
+    ]
+    enqueued: dict[int, tuple[float, float]] = {}
+    explored: dict[int, int | None] = {}
+    while queue:
+        _, _, node, dist, parent = heapq.heappop(queue)
+        if node == target:
+            path = [node]
+            back = parent
+            while back is not None:
+                path.append(back)
+                back = explored[back]
+            path.reverse()
+            return path
+        if node in explored:
+            if explored[node] is None:  # the start keeps its own (missing) parent
+                continue
+            if enqueued[node][0] < dist:  # a better way was queued after this one
+                continue
+        explored[node] = parent
+        for pos in range(start[node], start[node + 1]):
+            neighbour = other[pos]
+            cost = dist + weight[edge[pos]]
+            if neighbour in enqueued:
+                queued, h = enqueued[neighbour]
+                if queued <= cost:
+                    continue
+            else:
+                h = math.hypot(cx[neighbour] - gx, cy[neighbour] - gy)
+            enqueued[neighbour] = cost, h
+            heapq.heappush(queue, (cost + h, next(counter), neighbour, cost, node))
+    raise ValueError(f"leaf {target} cannot be reached from leaf {source}")
 
 
 def _cross(o: Point, a: Point, b: Point) -> float:
@@ -256,7 +306,7 @@ def decompose(blocked: BoolArray, *, min_leaf: int = 1, max_leaf: int | None = N
     y0 = np.concatenate(leaf_y) if leaf_y else np.zeros(0, dtype=np.int64)
     size = np.concatenate(leaf_s) if leaf_s else np.zeros(0, dtype=np.int64)
     label = _label_cells((px, py), x0, y0, size)
-    graph, component = _leaf_graph(label, x0, y0, size)
+    graph, component, edges = _leaf_graph(label, x0, y0, size)
     return QuadTree(
         shape=(int(nx_), int(ny_)),
         x0=x0,
@@ -266,6 +316,7 @@ def decompose(blocked: BoolArray, *, min_leaf: int = 1, max_leaf: int | None = N
         label=label[:nx_, :ny_].copy(),
         component=component,
         graph=graph,
+        edges=edges,
     )
 
 
@@ -297,8 +348,9 @@ def _adjacent_pairs(first: IntArray, second: IntArray) -> tuple[IntArray, IntArr
 
 def _leaf_graph(
     label: IntArray, x0: IntArray, y0: IntArray, size: IntArray
-) -> tuple[Any, IntArray]:
-    """The networkx graph of free leaves and the component id of each leaf."""
+) -> tuple[Any, IntArray, LeafEdges]:
+    """The networkx graph of free leaves, the component id of each leaf and the graph's
+    edge lists."""
     ha, hb = _adjacent_pairs(label[:-1, :], label[1:, :])  # a left of b
     va, vb = _adjacent_pairs(label[:, :-1], label[:, 1:])  # a below b
     x1 = x0 + size
@@ -321,9 +373,10 @@ def _leaf_graph(
     # with each node's row built when first asked for: a search reads the rows of the
     # few leaves it expands (about one in twenty, measured on the robots' maps), and the
     # planner rebuilds this graph each time the map changes.
-    graph._adj = _LazyAdjacency(size.size, a, b, weight, px, py)
+    edges = LeafEdges.build(size.size, a, b, weight)
+    graph._adj = _LazyAdjacency(edges, px, py)
     graph._node = _LazyNodes(size.size)
-    return graph, _components(size.size, a, b)
+    return graph, _components(size.size, a, b), edges
 
 
 class _LazyRows(dict[int, Any]):
@@ -426,43 +479,54 @@ class _LazyNodes(_LazyRows):
         return {}
 
 
-class _LazyAdjacency(_LazyRows):
-    """Each leaf's neighbours and the data of the edges to them, from the edge arrays.
-    The two rows of an edge share one data dict, as networkx keeps it."""
+@dataclass(frozen=True)
+class LeafEdges:
+    """The leaf graph's adjacency as flat lists: the neighbours of leaf ``k`` are
+    ``other[start[k]:start[k + 1]]``, in edge order, over the edges ``edge[...]`` of
+    length ``weight[e]``, shared by the graph's rows and the search (`_astar`)."""
 
-    def __init__(
-        self,
-        n: int,
-        a: IntArray,
-        b: IntArray,
-        weight: FloatArray,
-        px: FloatArray,
-        py: FloatArray,
-    ) -> None:
-        super().__init__(n)
-        m = a.size
+    start: list[int]
+    other: list[int]
+    edge: list[int]
+    weight: list[float]
+
+    @classmethod
+    def build(cls, n: int, a: IntArray, b: IntArray, weight: FloatArray) -> LeafEdges:
+        """From the edges ``a[e] - b[e]`` of ``n`` leaves."""
         # both ends of each edge, edge by edge, sorted stably by node: a row lists its
         # neighbours in edge order, as adding the edges one by one would (the order
         # decides between equally good paths in a search)
         ends = np.column_stack((a, b)).ravel()
         order = np.argsort(ends, kind="stable")
-        self._start = np.searchsorted(ends[order], np.arange(n + 1)).tolist()
-        self._other = np.column_stack((b, a)).ravel()[order].tolist()
-        self._edge = np.repeat(np.arange(m), 2)[order].tolist()
-        self._weight = weight.tolist()
+        return cls(
+            np.searchsorted(ends[order], np.arange(n + 1)).tolist(),
+            np.column_stack((b, a)).ravel()[order].tolist(),
+            np.repeat(np.arange(a.size), 2)[order].tolist(),
+            weight.tolist(),
+        )
+
+
+class _LazyAdjacency(_LazyRows):
+    """Each leaf's neighbours and the data of the edges to them, from the edge lists.
+    The two rows of an edge share one data dict, as networkx keeps it."""
+
+    def __init__(self, edges: LeafEdges, px: FloatArray, py: FloatArray) -> None:
+        super().__init__(len(edges.start) - 1)
+        self._edges = edges
         self._px = px.tolist()
         self._py = py.tolist()
-        self._data: list[dict[str, Any] | None] = [None] * m
+        self._data: list[dict[str, Any] | None] = [None] * len(edges.weight)
 
     def _make(self, key: int) -> dict[int, dict[str, Any]]:
         row: dict[int, dict[str, Any]] = {}
         data = self._data
-        for pos in range(self._start[key], self._start[key + 1]):
-            e = self._edge[pos]
+        edges = self._edges
+        for pos in range(edges.start[key], edges.start[key + 1]):
+            e = edges.edge[pos]
             d = data[e]
             if d is None:
-                d = data[e] = {"weight": self._weight[e], "portal": (self._px[e], self._py[e])}
-            row[self._other[pos]] = d
+                d = data[e] = {"weight": edges.weight[e], "portal": (self._px[e], self._py[e])}
+            row[edges.other[pos]] = d
         return row
 
 

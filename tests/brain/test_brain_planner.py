@@ -7,6 +7,7 @@ import itertools
 import math
 import pickle
 
+import networkx
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -469,3 +470,29 @@ def test_leaf_graph_read_by_a_search_first_equals_one_read_whole(seed: int) -> N
     # copies and pickles are the complete graph
     for other in (copy.deepcopy(fresh), pickle.loads(pickle.dumps(fresh))):
         assert [(k, list(row.items())) for k, row in other.adj.items()] == rows_whole
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_leaf_search_finds_the_path_networkx_finds(seed: int) -> None:
+    """The leaf search on the edge lists is networkx's A* step for step: the same leaf
+    path for every pair, ties between equally long paths included; a pickled tree (its
+    graph rows then a plain dict) searches alike."""
+    rng = np.random.default_rng(seed)
+    tree = decompose(random_map(rng), max_leaf=16)
+    copied = pickle.loads(pickle.dumps(tree))
+    cx = (tree.x0 + 0.5 * tree.size).tolist()
+    cy = (tree.y0 + 0.5 * tree.size).tolist()
+
+    def heuristic(a: int, b: int) -> float:
+        return math.hypot(cx[a] - cx[b], cy[a] - cy[b])
+
+    n, compared = tree.leaf_count, 0
+    for _ in range(60):
+        a, b = int(rng.integers(n)), int(rng.integers(n))
+        if tree.component[a] != tree.component[b]:
+            assert tree.leaf_path(a, b) is None
+            continue
+        want = networkx.astar_path(tree.graph, a, b, heuristic=heuristic)
+        assert tree.leaf_path(a, b) == want == copied.leaf_path(a, b)
+        compared += len(want) > 3
+    assert compared > 10  # most pairs are some leaves apart

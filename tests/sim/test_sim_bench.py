@@ -42,6 +42,17 @@ def test_stack_bench_command(capsys: pytest.CaptureFixture[str]) -> None:
     assert "repeat must be at least 1" in capsys.readouterr().err
 
 
+def test_stack_bench_runs_on_the_numpy_kernels_when_asked(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from refagent.brain import kernels
+
+    before = kernels.COMPILED
+    assert stack_main(["--robots", "2", "--seconds", "2", "--layout", "open_8", "--numpy"]) == 0
+    assert "numpy brain kernels" in capsys.readouterr().out
+    assert before == kernels.COMPILED  # the selection is restored afterwards
+
+
 def test_stack_bench_breakdown_prints_every_part(capsys: pytest.CaptureFixture[str]) -> None:
     argv = ["--robots", "2", "--seconds", "3", "--layout", "open_8", "--breakdown"]
     assert stack_main(argv) == 0
