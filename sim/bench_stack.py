@@ -37,16 +37,20 @@ TARGET_REAL_TIME_FACTOR = 100.0
 
 
 class _Timed:
-    """Wraps an agent to add up the CPU time its steps take."""
+    """Wraps an agent to add up the time its steps take, by the wall clock: reading the
+    process's CPU clock is a system call of several microseconds here (about 3 % of a
+    run at 192000 reads), while the wall clock costs a tenth of one. The agents' CPU
+    time is then their share of the run's wall time applied to its CPU time, which a
+    busy machine's other load leaves unbiased, since it interrupts all parts alike."""
 
     def __init__(self, agent: Any, clock: list[float]) -> None:
         self.agent = agent
         self.clock = clock
 
     def step(self, obs: dict[str, Any]) -> dict[str, Any]:
-        start = time.process_time()
+        start = time.perf_counter()
         action: dict[str, Any] = self.agent.step(obs)
-        self.clock[0] += time.process_time() - start
+        self.clock[0] += time.perf_counter() - start
         return action
 
     def hook(self, request: dict[str, Any]) -> dict[str, Any]:
@@ -112,12 +116,14 @@ def _run_once(
     profiler: cProfile.Profile | None = None,
 ) -> tuple[float, float, float]:
     """Wall time, CPU time and the agents' CPU time of one run (profiled over the
-    simulation only, when a profiler is given)."""
+    simulation only, when a profiler is given: then the agents are not timed, so that
+    the profile holds the stack alone)."""
     world = World(layout, np.random.default_rng(seed))
-    agent_cpu = [0.0]
+    agent_wall = [0.0]
 
-    def factory(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> _Timed:
-        return _Timed(make_robot_agent(agent_id, rng, params), agent_cpu)
+    def factory(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> Any:
+        agent = make_robot_agent(agent_id, rng, params)
+        return agent if profiler is not None else _Timed(agent, agent_wall)
 
     world.add_agents(factory, list(range(1, robots + 1)), {"strategy": strategy})
     wall0, cpu0 = time.perf_counter(), time.process_time()
@@ -126,7 +132,8 @@ def _run_once(
             world.run(seconds)
         else:
             profiler.runcall(world.run, seconds)
-    return time.perf_counter() - wall0, time.process_time() - cpu0, agent_cpu[0]
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    return wall, cpu, cpu * min(1.0, agent_wall[0] / max(wall, 1e-12))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -552,6 +552,12 @@ class OccupancyGrid:
         out: BoolArray = self._lo > self._lo_occ
         return out
 
+    def free_mask(self) -> BoolArray:
+        """True for every stored cell in state FREE (``states() == FREE``, without the
+        codes)."""
+        out: BoolArray = self._lo < self._lo_free
+        return out
+
     def known_mask(self) -> BoolArray:
         """True for every stored cell that is FREE or OCCUPIED."""
         out: BoolArray = (self._lo < self._lo_free) | (self._lo > self._lo_occ)
@@ -575,7 +581,9 @@ class OccupancyGrid:
         lo_y, hi_y = max(0, iy - cells), min(ny, iy + cells + 1)
         if lo_x >= hi_x or lo_y >= hi_y:
             return False
-        return bool(self._lo[lo_x:hi_x, lo_y:hi_y].max() > self._lo_occ)  # one pass
+        # a handful of cells: as Python floats, numpy's per-call cost is most of the work
+        limit = self._lo_occ
+        return any(v > limit for row in self._lo[lo_x:hi_x, lo_y:hi_y].tolist() for v in row)
 
     def state_at(self, x: float, y: float) -> CellState:
         """State of the cell holding ``(x, y)``; UNKNOWN outside the window."""

@@ -15,7 +15,10 @@ Kernels:
 - `sonar_evidence`: the candidate cells of a sonar reading and the log-odds change each
   gets (`OccupancyGrid._fuse_templates`);
 - `add_evidence`: adds those changes into the map window and clamps it;
-- `fill_disk`: sets the cells of a disk, the robot's footprint (`mark_free_disk`).
+- `fill_disk`: sets the cells of a disk, the robot's footprint (`mark_free_disk`);
+- `segment_free`: compiled only, the twin of `refagent.brain.raster.segment_is_free`
+  (whose reference stays there, with the segment geometry it shares), which the
+  planner's smoothing and path checks call tens of thousands of times a run.
 """
 
 from __future__ import annotations
@@ -30,6 +33,9 @@ import numpy as np
 import numpy.typing as npt
 
 from refagent.brain.beams import ANGLE_BINS, SUBCELLS, TemplateSet, angle_bin
+
+#: Pieces of a segment shorter than this (cells) are corner touches (refagent.brain.raster).
+CORNER_EPS = 1e-9
 
 __all__ = [
     "COMPILED",
@@ -192,6 +198,7 @@ def _compiled_kernels() -> Any:
     jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
     two_pi = 2.0 * math.pi
+    corner_eps = CORNER_EPS
 
     @jit
     def reading_evidence(  # type: ignore[no-untyped-def]
@@ -283,8 +290,57 @@ def _compiled_kernels() -> Any:
                     window[a, b] = value
         window[own_i - i_lo, own_j - j_lo] = value
 
+    @jit
+    def segment_free(blocked, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
+        # the cells of raster._segment_cells_list (the same floating-point operations),
+        # each checked as it is found: inside the map and not blocked
+        nx_, ny_ = blocked.shape
+        dx = x1 - x0
+        dy = y1 - y0
+        kx0, kx1 = math.floor(min(x0, x1)) + 1, math.ceil(max(x0, x1))
+        ky0, ky1 = math.floor(min(y0, y1)) + 1, math.ceil(max(y0, y1))
+        n = 2
+        if dx != 0.0:
+            n += max(0, kx1 - kx0)
+        if dy != 0.0:
+            n += max(0, ky1 - ky0)
+        t = np.empty(n, dtype=np.float64)
+        t[0] = 0.0
+        t[1] = 1.0
+        m = 2
+        if dx != 0.0:
+            for k in range(kx0, kx1):
+                t[m] = (k - x0) / dx
+                m += 1
+        if dy != 0.0:
+            for k in range(ky0, ky1):
+                t[m] = (k - y0) / dy
+                m += 1
+        t.sort()
+        # the end points' own cells always count
+        for i, j in ((math.floor(x0), math.floor(y0)), (math.floor(x1), math.floor(y1))):
+            if not (0 <= i < nx_ and 0 <= j < ny_) or blocked[i, j]:
+                return False
+        pieces = 0
+        for q in range(n - 1):
+            a, b = t[q], t[q + 1]
+            if b - a > corner_eps:
+                pieces += 1
+                mid = (a + b) * 0.5
+                i, j = math.floor(x0 + mid * dx), math.floor(y0 + mid * dy)
+                if not (0 <= i < nx_ and 0 <= j < ny_) or blocked[i, j]:
+                    return False
+        if pieces == 0:
+            i, j = math.floor(x0 + 0.5 * dx), math.floor(y0 + 0.5 * dy)
+            if not (0 <= i < nx_ and 0 <= j < ny_) or blocked[i, j]:
+                return False
+        return True
+
     return SimpleNamespace(
-        sonar_evidence=sonar_evidence, add_evidence=add_evidence, fill_disk=fill_disk
+        sonar_evidence=sonar_evidence,
+        add_evidence=add_evidence,
+        fill_disk=fill_disk,
+        segment_free=segment_free,
     )
 
 

@@ -15,13 +15,15 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from refagent.brain import kernels
+
 BoolArray = npt.NDArray[np.bool_]
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
 
 #: Intervals of a segment shorter than this (in cells) are ignored: they arise where the
 #: segment passes exactly through a cell corner, touching the diagonal cells in one point.
-_CORNER_EPS = 1e-9
+_CORNER_EPS = kernels.CORNER_EPS
 
 
 def disk_offsets(radius_cells: float) -> list[tuple[int, int]]:
@@ -138,6 +140,8 @@ def segment_is_free(blocked: BoolArray, x0: float, y0: float, x1: float, y1: flo
     """True when no cell the segment crosses (see :func:`segment_cells`) is blocked and the
     whole segment lies inside the array (cells outside count as blocked)."""
     _check_finite(x0, y0, x1, y1)
+    if kernels.COMPILED:  # the compiled twin, the same answer (refagent.brain.kernels)
+        return bool(kernels.compiled_kernels.segment_free(blocked, x0, y0, x1, y1))
     crossings = abs(math.floor(x1) - math.floor(x0)) + abs(math.floor(y1) - math.floor(y0))
     nx, ny = blocked.shape
     if crossings <= _SHORT_SEGMENT:

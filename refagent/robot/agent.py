@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from refagent.brain import CellState, OccupancyGrid, Planner
+from refagent.brain import OccupancyGrid, Planner
 from refagent.hooks import answer_hook
 from refagent.observation import check_observation
 from refagent.opening import OpeningPolicy
@@ -452,8 +452,7 @@ class RobotAgent:
     def _target_cells(self) -> np.ndarray:
         """The map cells a search target may be in: free, and where the robot can stand,
         so that a plan there is often the straight line and never to a stand-in."""
-        free: np.ndarray = self.grid.states() == CellState.FREE
-        return free & self.planner.standable_cells(self.grid)
+        return self.grid.free_mask() & self.planner.standable_cells(self.grid)
 
     def _explore(self, now: float) -> tuple[float, float] | None:
         """Search for the goal: spots not looked at yet and the map's frontier."""

@@ -218,7 +218,7 @@ class Coverage:
         of ``allowed`` (default: the FREE cells of the grid's window, ``[ix, iy]``) nearest
         the coarse cell's centre, ties to the lower ``ix`` then ``iy``."""
         if allowed is None:
-            allowed = grid.states() == CellState.FREE
+            allowed = grid.free_mask()
         if not allowed.any():
             return np.empty((0, 2))
         res = grid.resolution

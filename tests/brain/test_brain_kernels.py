@@ -133,3 +133,26 @@ def test_asking_for_compiled_kernels_without_numba_is_an_error(
         kernels.select(True)
     kernels.select(False)
     assert kernels.sonar_evidence is kernels.numpy_kernels.sonar_evidence
+
+
+@needs_numba
+def test_both_paths_agree_on_which_segments_are_free(restore_selection: None) -> None:
+    """Random segments, and ones along grid lines, through cell corners, leaving the map
+    or of zero length, long and short: the compiled walk and the reference agree."""
+    from refagent.brain.raster import segment_is_free
+
+    rng = np.random.default_rng(8)
+    blocked = rng.random((60, 45)) < 0.01
+    segments = [tuple(rng.uniform(-3.0, 63.0, size=4)) for _ in range(3000)]
+    segments += [tuple(float(v) for v in rng.integers(-2, 62, size=4)) for _ in range(1000)]
+    segments += [(x, 10.0, x + 30.0, 10.0) for x in rng.uniform(0.0, 20.0, size=200)]
+    segments += [(5.0, 5.0, 5.0 + d, 5.0 + d) for d in rng.integers(1, 40, size=200)]
+    segments += [(a, b, a, b) for a, b in rng.uniform(0.0, 44.0, size=(100, 2))]
+    answers = {}
+    for compiled in (False, True):
+        kernels.select(compiled)
+        answers[compiled] = [segment_is_free(blocked, *s) for s in segments]
+    assert answers[False] == answers[True]
+    assert 0.05 < sum(answers[True]) / len(segments) < 0.95  # both kinds of answer met
+    with pytest.raises(ValueError, match="finite"):
+        segment_is_free(blocked, 0.0, 0.0, math.nan, 1.0)
