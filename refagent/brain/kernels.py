@@ -18,7 +18,10 @@ Kernels:
 - `fill_disk`: sets the cells of a disk, the robot's footprint (`mark_free_disk`);
 - `segment_free`: compiled only, the twin of `refagent.brain.raster.segment_is_free`
   (whose reference stays there, with the segment geometry it shares), which the
-  planner's smoothing and path checks call tens of thousands of times a run.
+  planner's smoothing and path checks call tens of thousands of times a run;
+- `adjacent_pairs` and `components`: compiled only, the twins of the quad-tree's
+  `_adjacent_pairs` and `_components` (refagent.brain.quadtree), most of a
+  decomposition's cost.
 """
 
 from __future__ import annotations
@@ -336,11 +339,59 @@ def _compiled_kernels() -> Any:
                 return False
         return True
 
+    @jit
+    def adjacent_pairs(first, second):  # type: ignore[no-untyped-def]
+        # the distinct pairs (a, b) of neighbouring cells of two leaves, sorted by a then
+        # b, as quadtree._adjacent_pairs gives them
+        nx_, ny_ = first.shape
+        count = 1
+        for p in range(nx_):
+            for q in range(ny_):
+                count = max(count, first[p, q] + 1, second[p, q] + 1)
+        keys = np.empty(nx_ * ny_, dtype=np.int64)
+        m = 0
+        for p in range(nx_):
+            for q in range(ny_):
+                a, b = first[p, q], second[p, q]
+                if a >= 0 and b >= 0 and a != b:
+                    keys[m] = a * count + b
+                    m += 1
+        unique = np.unique(keys[:m])
+        return unique // count, unique % count
+
+    @jit
+    def components(n, a, b):  # type: ignore[no-untyped-def]
+        # union-find; components numbered in order of their smallest node, as
+        # quadtree._components numbers them
+        parent = np.arange(n)
+        for k in range(a.size):
+            ra, rb = a[k], b[k]
+            while parent[ra] != ra:
+                ra = parent[ra]
+            while parent[rb] != rb:
+                rb = parent[rb]
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+        ids = np.empty(n, dtype=np.int64)
+        label = np.full(n, -1, dtype=np.int64)
+        next_id = 0
+        for node in range(n):
+            root = node
+            while parent[root] != root:
+                root = parent[root]
+            if label[root] < 0:
+                label[root] = next_id
+                next_id += 1
+            ids[node] = label[root]
+        return ids
+
     return SimpleNamespace(
         sonar_evidence=sonar_evidence,
         add_evidence=add_evidence,
         fill_disk=fill_disk,
         segment_free=segment_free,
+        adjacent_pairs=adjacent_pairs,
+        components=components,
     )
 
 

@@ -33,6 +33,7 @@ from typing import Any, cast
 import networkx as nx
 import numpy as np
 
+from refagent.brain import kernels
 from refagent.brain.raster import BoolArray, FloatArray, IntArray
 
 Point = tuple[float, float]
@@ -337,7 +338,11 @@ def _label_cells(
 
 
 def _adjacent_pairs(first: IntArray, second: IntArray) -> tuple[IntArray, IntArray]:
-    """Distinct leaf pairs (a, b) with a cell of a next to a cell of b along one axis."""
+    """Distinct leaf pairs (a, b) with a cell of a next to a cell of b along one axis,
+    sorted by a, then b."""
+    if kernels.COMPILED:  # the compiled twin, the same pairs (refagent.brain.kernels)
+        pairs: tuple[IntArray, IntArray] = kernels.compiled_kernels.adjacent_pairs(first, second)
+        return pairs
     both = (first >= 0) & (second >= 0) & (first != second)
     a = first[both]
     b = second[both]
@@ -539,6 +544,9 @@ def _components(n: int, a: IntArray, b: IntArray) -> IntArray:
     A handful of numpy passes instead of a breadth-first search in Python, which cost as
     much as the rest of the decomposition.
     """
+    if kernels.COMPILED:  # the compiled twin, the same ids (refagent.brain.kernels)
+        ids: IntArray = kernels.compiled_kernels.components(n, a, b)
+        return ids
     parent = np.arange(n, dtype=np.int64)
     while True:
         ra, rb = parent[a], parent[b]

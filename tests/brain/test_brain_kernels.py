@@ -156,3 +156,32 @@ def test_both_paths_agree_on_which_segments_are_free(restore_selection: None) ->
     assert 0.05 < sum(answers[True]) / len(segments) < 0.95  # both kinds of answer met
     with pytest.raises(ValueError, match="finite"):
         segment_is_free(blocked, 0.0, 0.0, math.nan, 1.0)
+
+
+@needs_numba
+@pytest.mark.parametrize("seed", range(8))
+def test_both_paths_decompose_a_map_alike(seed: int, restore_selection: None) -> None:
+    """The same leaves, labels, components and leaf graph (edges, weights, portals, in
+    order) from either path, on random maps of one or many pieces, and on a map that
+    is all blocked or all free."""
+    from test_brain_planner import random_map
+
+    from refagent.brain import decompose
+
+    rng = np.random.default_rng(seed)
+    maps = [random_map(rng), rng.random((37, 52)) < 0.45]
+    if seed == 0:
+        maps += [np.ones((20, 20), dtype=bool), np.zeros((33, 17), dtype=bool)]
+    pieces = 0
+    for blocked in maps:
+        trees = {}
+        for compiled in (False, True):
+            kernels.select(compiled)
+            trees[compiled] = decompose(blocked, max_leaf=16)
+        want, got = trees[False], trees[True]
+        for name in ("x0", "y0", "size", "label", "component"):
+            assert getattr(want, name).tobytes() == getattr(got, name).tobytes(), name
+        assert want.edges == got.edges
+        assert list(want.graph.edges(data=True)) == list(got.graph.edges(data=True))
+        pieces = max(pieces, int(got.component.max(initial=0)) + 1)
+    assert pieces > 1  # the noisy map falls into pieces
