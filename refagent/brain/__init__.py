@@ -1,5 +1,6 @@
 """Robot brain, mapping and planning layer: the sonar occupancy grid, spatial entropy and
-the quad-tree path planner. Pure numpy/networkx; no simulator imports."""
+the quad-tree path planner. numpy and networkx, with compiled twins of the measured hot
+spots where numba is installed (refagent.brain.kernels); no simulator imports."""
 
 from refagent.brain.entropy import (
     BOX_CELLS,

@@ -375,7 +375,8 @@ class OccupancyGrid:
     ) -> None:
         """The evidence of `_fuse_beams`, with the candidate cells of each beam taken
         from a precomputed cone (refagent.brain.beams) instead of its bounding box, then
-        classified on their exact geometry, all beams at once."""
+        classified on their exact geometry, all beams at once (the numpy reference of
+        `kernels.sonar_evidence`, or its compiled twin)."""
         cfg = self.config
         res = cfg.resolution
         half = width / 2.0
