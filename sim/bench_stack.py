@@ -7,7 +7,8 @@ and how the CPU time splits between the agents and the world. The project's targ
 at least 100x real time.
 
 Run ``python -m sim.bench_stack`` (options: ``--robots``, ``--seconds``, ``--layout``,
-``--strategy``, ``--seed``, ``--repeat``). ``--breakdown`` adds one more run under
+``--strategy``, ``--seed``, ``--repeat``, ``--numpy``: the brain's numpy kernels even where
+numba is installed, see refagent.brain.kernels). ``--breakdown`` adds one more run under
 cProfile and prints how its CPU time splits over mapping, planning, behaviours, the
 protocol and the world (`sim.cpu_breakdown`), and the functions that take the most.
 """
@@ -23,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from refagent.brain import kernels
 from refagent.robot import STRATEGIES, make_robot_agent
 
 from .collector import quiet_collector
@@ -35,16 +37,20 @@ TARGET_REAL_TIME_FACTOR = 100.0
 
 
 class _Timed:
-    """Wraps an agent to add up the CPU time its steps take."""
+    """Wraps an agent to add up the time its steps take, by the wall clock: reading the
+    process's CPU clock is a system call of several microseconds here (about 3 % of a
+    run at 192000 reads), while the wall clock costs a tenth of one. The agents' CPU
+    time is then their share of the run's wall time applied to its CPU time, which a
+    busy machine's other load leaves unbiased, since it interrupts all parts alike."""
 
     def __init__(self, agent: Any, clock: list[float]) -> None:
         self.agent = agent
         self.clock = clock
 
     def step(self, obs: dict[str, Any]) -> dict[str, Any]:
-        start = time.process_time()
+        start = time.perf_counter()
         action: dict[str, Any] = self.agent.step(obs)
-        self.clock[0] += time.process_time() - start
+        self.clock[0] += time.perf_counter() - start
         return action
 
     def hook(self, request: dict[str, Any]) -> dict[str, Any]:
@@ -110,12 +116,14 @@ def _run_once(
     profiler: cProfile.Profile | None = None,
 ) -> tuple[float, float, float]:
     """Wall time, CPU time and the agents' CPU time of one run (profiled over the
-    simulation only, when a profiler is given)."""
+    simulation only, when a profiler is given: then the agents are not timed, so that
+    the profile holds the stack alone)."""
     world = World(layout, np.random.default_rng(seed))
-    agent_cpu = [0.0]
+    agent_wall = [0.0]
 
-    def factory(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> _Timed:
-        return _Timed(make_robot_agent(agent_id, rng, params), agent_cpu)
+    def factory(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> Any:
+        agent = make_robot_agent(agent_id, rng, params)
+        return agent if profiler is not None else _Timed(agent, agent_wall)
 
     world.add_agents(factory, list(range(1, robots + 1)), {"strategy": strategy})
     wall0, cpu0 = time.perf_counter(), time.process_time()
@@ -124,7 +132,8 @@ def _run_once(
             world.run(seconds)
         else:
             profiler.runcall(world.run, seconds)
-    return time.perf_counter() - wall0, time.process_time() - cpu0, agent_cpu[0]
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    return wall, cpu, cpu * min(1.0, agent_wall[0] / max(wall, 1e-12))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -136,11 +145,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repeat", type=int, default=1, help="runs; the quickest counts")
     parser.add_argument(
+        "--numpy",
+        action="store_true",
+        help="use the brain's numpy kernels even where the compiled ones are installed",
+    )
+    parser.add_argument(
         "--breakdown",
         action="store_true",
         help="add a profiled run and print where its CPU time goes",
     )
     args = parser.parse_args(argv)
+    compiled = kernels.COMPILED
+    if args.numpy:
+        kernels.select(False)
+    try:
+        _report(parser, args)
+    finally:
+        kernels.select(compiled)  # as it was: main may be called in a longer process
+    return 0
+
+
+def _report(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Run the benchmark as asked and print its figures."""
     try:
         r = run_stack_bench(
             args.robots, args.seconds, args.layout, args.strategy, args.seed, args.repeat
@@ -148,9 +174,10 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     verdict = "meets" if r["cpu_factor"] >= TARGET_REAL_TIME_FACTOR else "misses"
+    which = "compiled (numba)" if kernels.COMPILED else "numpy"
     print(
         f"{r['robots']:.0f} robots ({args.strategy}), {args.layout}, {r['seconds']:.0f} s "
-        f"simulated in {r['wall']:.1f} s wall, {r['cpu']:.1f} s CPU"
+        f"simulated in {r['wall']:.1f} s wall, {r['cpu']:.1f} s CPU; {which} brain kernels"
     )
     print(
         f"real-time factor: {r['cpu_factor']:.1f}x per CPU second ({verdict} the "
@@ -165,7 +192,6 @@ def main(argv: list[str] | None = None) -> int:
         _print_breakdown(
             profile_stack(args.robots, args.seconds, args.layout, args.strategy, args.seed)
         )
-    return 0
 
 
 def _print_breakdown(stats: pstats.Stats, top: int = 12) -> None:
