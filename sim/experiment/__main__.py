@@ -1,9 +1,11 @@
 """Command line: ``python -m sim.experiment run|report|bench ...``.
 
-- ``run EXPERIMENT [--out DIR] [--workers N] [--scheduler ADDRESS] [--no-progress]``:
-  run a preset (``quick``, ``paper``) or a TOML file; results go to DIR (default
-  ``runs/<name>``); an interrupted run resumes when started again; the report is
-  written at the end and its path printed.
+- ``run EXPERIMENT [--out DIR] [--workers N] [--scheduler ADDRESS] [--no-progress]
+  [--progress-every SECONDS]``: run a preset (``quick``, ``paper``) or a TOML file;
+  results go to DIR (default ``runs/<name>``); an interrupted run resumes when started
+  again, unfinished trials from their last finished iteration; the report is written at
+  the end and its path printed. Progress: bars on a terminal; when stderr is not a
+  terminal (a batch log), a plain line at most every SECONDS (default 30).
 - ``report RUN_DIR [--out DIR]``: write the figures and the report page of a run (into
   ``RUN_DIR/report``, or DIR: a run in a read-only directory can still be reported).
 - ``bench``: time trials on one core (see ``sim.experiment.bench``).
@@ -17,12 +19,14 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import signal
 import sys
 from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType
 
+from .progress import PROGRESS_EVERY
 from .spec import SpecError, load_spec
 from .store import StoreError
 
@@ -108,6 +112,9 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://...)")
     run.add_argument("--no-progress", action="store_true", help="no progress bars")
     run.add_argument("--no-report", action="store_true", help="do not write the report")
+    run.add_argument("--progress-every", type=float, default=PROGRESS_EVERY, metavar="SECONDS",
+                     help="seconds between progress lines when stderr is not a terminal "
+                          f"(default {PROGRESS_EVERY:g})")  # fmt: skip
     rep = sub.add_parser("report", help="write the figures and report page of a run")
     rep.add_argument("run_dir", type=Path)
     rep.add_argument("--out", type=Path, default=None,
@@ -145,20 +152,24 @@ def main(argv: list[str] | None = None) -> int:
     if args.workers is not None and args.workers < 1:
         print("error: --workers must be at least 1", file=sys.stderr)
         return 2
+    if not (math.isfinite(args.progress_every) and args.progress_every > 0):
+        print(f"error: --progress-every must be a positive number of seconds, got "
+              f"{args.progress_every:g}", file=sys.stderr)  # fmt: skip
+        return 2
     out = args.out or Path("runs") / spec.name
     try:
         with _sigterm_stops():
             summary = run_experiment(
                 spec, out, workers=args.workers, scheduler=args.scheduler,
-                show_progress=not args.no_progress,
+                show_progress=not args.no_progress, progress_every=args.progress_every,
             )  # fmt: skip
     except (StoreError, BackendError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
         how = "terminated" if isinstance(exc, _Terminated) else "interrupted"
-        print(f"\n{how}: finished trials are stored in {out}; run again to resume",
-              file=sys.stderr)  # fmt: skip
+        print(f"\n{how}: finished trials are stored in {out}, unfinished ones as of their "
+              "last finished iteration; run again to resume", file=sys.stderr)  # fmt: skip
         return 143 if isinstance(exc, _Terminated) else 130
     print(
         f"{summary.ran} trial(s) run, {summary.already_done} already stored, "

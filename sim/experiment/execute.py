@@ -11,11 +11,21 @@ only this process writes the database. Two backends share one loop:
 - ``DaskBackend``: ``distributed.Client(address)``; the same trial function is
   submitted to the cluster.
 
-Progress: each worker reports ``(trial id, iterations done)`` after every iteration
-through a queue (a multiprocessing manager queue locally, a ``distributed.Queue`` on
-Dask); the coordinator shows a bar for the grid (in iterations, with an ETA) and one
-for each running trial. A trial that raises is recorded in the store's failures table
-and stays pending, so the next start retries it.
+Progress and checkpoints: after every iteration a worker sends the trial's checkpoint
+(``sim.experiment.checkpoint``) and its count of iterations done through a queue (a
+multiprocessing manager queue locally, a ``distributed.Queue`` on Dask); the
+coordinator keeps the latest checkpoint of each trial in the store and shows the
+progress (``sim.experiment.progress``: bars on a terminal, plain lines in a batch log).
+A trial is always submitted with its latest checkpoint, so one that is run again (the
+next start after Ctrl-C, SIGTERM or kill -9, a local pool restarted after a worker
+died) continues from its last finished iteration. On Dask the scheduler itself
+reschedules the task of a lost worker, without the coordinator: so a worker there also
+keeps the trial's latest checkpoint in a ``distributed.Variable`` on the scheduler,
+and a task that starts looks there first. A trial that raises is recorded in the
+store's failures table and stays pending, so the next start retries it.
+
+Local workers (and the manager process holding the queue) exit on their own when the
+coordinator dies (kill -9), rather than computing on for a run that is gone.
 """
 
 from __future__ import annotations
@@ -24,31 +34,25 @@ import contextlib
 import multiprocessing
 import os
 import signal
+import threading
 import time
 import traceback
 import uuid
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
+from dataclasses import astuple, dataclass, field
 from multiprocessing.managers import SyncManager
 from pathlib import Path
 from typing import Any, Protocol
 
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TaskID,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
+from .checkpoint import Checkpoint, CheckpointError, check, code_fingerprint, task_digest
+from .progress import PROGRESS_EVERY, Tally, make_display
 from .spec import ExperimentSpec, TrialKey
 from .store import ResultStore
-from .trial import TrialTask, run_trial
+from .trial import TrialRun, TrialTask, drive_trial
 
 __all__ = ["BackendError", "DaskBackend", "LocalBackend", "RunSummary", "run_experiment", "work"]
 
@@ -71,48 +75,73 @@ class RunSummary:
     ran: int = 0
     failed: list[str] = field(default_factory=list)
     code_changed: bool = False
+    resumed: dict[str, int] = field(default_factory=dict)
+    """Trials continued from a checkpoint: trial id -> iterations it held (the last
+    resume of the trial in this call)."""
+    refused: list[str] = field(default_factory=list)
+    """Why checkpoints were not used (another source version, damage)."""
 
     @property
     def complete(self) -> bool:
         return self.already_done + self.ran == self.total
 
 
-def code_fingerprint() -> str:
-    """A hash of the sources that determine results: refagent/, sim/ (outside this
-    package) and spec/. A run resumed on other sources mixes results of two versions."""
-    import hashlib
+def work(task: TrialTask, queue: Any = None, variable: str | None = None) -> dict[str, Any]:
+    """The worker's entry point: run one trial, reporting to ``queue``.
 
-    import groundspec
-
-    import refagent
-    import sim
-
-    digest = hashlib.sha256()
-    roots = [Path(m.__file__).parent for m in (refagent, sim, groundspec) if m.__file__]
-    here = Path(__file__).parent
-    for root in roots:
-        for path in sorted(root.rglob("*")):
-            if path.suffix in (".py", ".yaml", ".json") and here not in path.parents:
-                digest.update(str(path.relative_to(root.parent)).encode())
-                digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
-
-
-def work(task: TrialTask, queue: Any = None) -> dict[str, Any]:
-    """The worker's entry point: run one trial, reporting progress to ``queue``.
-
-    ``queue`` is anything with ``put``; a ``str`` is the name of a Dask queue.
+    ``queue`` is anything with ``put``; a ``str`` is the name of a Dask queue. Events
+    put on it (plain tuples, see ``_checkpoint_event``): ``("progress", trial id,
+    iterations done)``, ``("checkpoint", ...)`` after every iteration but the last,
+    ``("resumed", trial id, iterations)`` and ``("refused", trial id, why)`` when the
+    trial starts from a checkpoint or cannot. ``variable`` (Dask only) names the
+    ``distributed.Variable`` that keeps the trial's latest checkpoint on the scheduler:
+    a rescheduled task resumes from it when it is newer than ``task.resume``.
     """
     if isinstance(queue, str):
         queue = _distributed().Queue(queue)
-    put: Callable[[Any], Any] | None = queue.put if queue is not None else None
-    if put is not None:
-        put((task.trial.trial_id, 0))
-    started = time.perf_counter()
-    progress = (lambda tid, done: put((tid, done))) if put is not None else None
-    result = run_trial(task, progress)
-    result["wall_seconds"] = time.perf_counter() - started  # a measurement, not logic
+    put: Callable[[Any], Any] = queue.put if queue is not None else (lambda _: None)
+    trial_id = task.trial.trial_id
+    box = _distributed().Variable(variable) if variable else None
+    latest = task.resume
+    if box is not None:
+        with contextlib.suppress(Exception):  # nothing kept yet: a timeout
+            kept = _checkpoint_of(box.get(timeout=0.2))
+            if latest is None or kept.iterations > latest.iterations:
+                latest = kept
+    run = None
+    if latest is not None:
+        try:
+            run = TrialRun(task, latest)
+        except CheckpointError as exc:
+            put(("refused", trial_id, str(exc)))
+        else:
+            put(("resumed", trial_id, run.done))
+    if run is None:
+        run = TrialRun(task)
+        put(("progress", trial_id, 0))
+
+    def saved(checkpoint: Checkpoint) -> None:
+        event = _checkpoint_event(checkpoint)
+        if box is not None:
+            box.set(event)
+        put(event)
+
+    result = drive_trial(run, lambda tid, done: put(("progress", tid, done)), saved)
+    result["wall_seconds"] = run.wall_seconds()  # a measurement, not logic
     return result
+
+
+def _checkpoint_event(checkpoint: Checkpoint) -> tuple[Any, ...]:
+    """A checkpoint as a plain tuple (a Dask queue or variable carries plain data)."""
+    return ("checkpoint", *astuple(checkpoint))
+
+
+def _checkpoint_of(event: Any) -> Checkpoint:
+    kind, trial_id, iterations, fingerprint, task, digest, state = event
+    if kind != "checkpoint":
+        raise ValueError(f"not a checkpoint event: {kind!r}")
+    return Checkpoint(str(trial_id), int(iterations), str(fingerprint), str(task),
+                      str(digest), bytes(state))  # fmt: skip
 
 
 class Handle(Protocol):
@@ -124,7 +153,9 @@ class Handle(Protocol):
 class Backend(Protocol):
     def submit(self, task: TrialTask) -> Handle: ...
 
-    def progress(self) -> list[tuple[str, int]]: ...
+    def events(self) -> list[Any]: ...
+
+    def forget(self, trial_id: str) -> None: ...
 
     def recover(self) -> bool: ...
 
@@ -139,25 +170,31 @@ class LocalBackend:
         self._context = multiprocessing.get_context("spawn")
         # helpers ignore Ctrl-C: the coordinator alone handles it, and stops them
         self._manager = SyncManager(ctx=self._context)
-        self._manager.start(_ignore_interrupt)
+        self._manager.start(_worker_setup, (os.getpid(),))
         self._queue = self._manager.Queue()
         self._pool = self._new_pool()
         self.restarts = 0
 
     def _new_pool(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=self._context, initializer=_ignore_interrupt
+            max_workers=self.workers,
+            mp_context=self._context,
+            initializer=_worker_setup,
+            initargs=(os.getpid(),),
         )
 
     def submit(self, task: TrialTask) -> Future[dict[str, Any]]:
         return self._pool.submit(work, task, self._queue)
 
-    def progress(self) -> list[tuple[str, int]]:
+    def events(self) -> list[Any]:
         items = []
         with contextlib.suppress(Exception):
             while not self._queue.empty():
                 items.append(self._queue.get_nowait())
         return items
+
+    def forget(self, trial_id: str) -> None:
+        pass
 
     def recover(self) -> bool:
         """After a broken pool: start a new one, unless it broke too often."""
@@ -193,26 +230,51 @@ class DaskBackend:
             # OSError: nothing answers (a timeout is one); ValueError / TypeError: the
             # address is malformed ("missing port number", an unknown protocol)
             raise BackendError(f"cannot reach the Dask scheduler {address!r}: {exc}") from None
-        self._name = f"groundcomm-progress-{uuid.uuid4().hex}"
+        session = uuid.uuid4().hex
+        self._name = f"groundcomm-progress-{session}"
         self._queue: Any = distributed.Queue(self._name, client=self.client)
+        self._variables: dict[str, str] = {}
+        self._prefix = f"groundcomm-checkpoint-{session}-"
 
     def submit(self, task: TrialTask) -> Any:
-        return self.client.submit(work, task, self._name, pure=False, retries=1)
+        variable = self._variables.setdefault(
+            task.trial.trial_id, f"{self._prefix}{len(self._variables)}"
+        )
+        return self.client.submit(work, task, self._name, variable, pure=False, retries=1)
 
-    def progress(self) -> list[tuple[str, int]]:
+    def events(self) -> list[Any]:
         with contextlib.suppress(Exception):
-            return [(str(a), int(b)) for a, b in self._queue.get(batch=True)]
+            return list(self._queue.get(batch=True))
         return []
+
+    def forget(self, trial_id: str) -> None:
+        """Drop a finished trial's checkpoint from the scheduler's memory."""
+        name = self._variables.pop(trial_id, None)
+        if name is not None:
+            with contextlib.suppress(Exception):
+                _distributed().Variable(name, client=self.client).delete()
 
     def recover(self) -> bool:
         return False  # Dask reschedules tasks of a lost worker itself (retries=1)
 
     def close(self) -> None:
+        for trial_id in list(self._variables):
+            self.forget(trial_id)
         self.client.close()
 
 
-def _ignore_interrupt() -> None:
+def _worker_setup(coordinator: int) -> None:
+    """In a local worker or the manager: ignore Ctrl-C (the coordinator handles it and
+    stops them), and exit when the coordinator is gone (kill -9), whose results could
+    no longer be stored."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch() -> None:
+        while os.getppid() == coordinator:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="coordinator-watch", daemon=True).start()
 
 
 def _distributed() -> Any:
@@ -229,8 +291,13 @@ def run_experiment(
     scheduler: str | None = None,
     show_progress: bool = True,
     console: Console | None = None,
+    progress_every: float = PROGRESS_EVERY,
 ) -> RunSummary:
-    """Run every trial of ``spec`` not yet stored in ``out_dir/results.sqlite``."""
+    """Run every trial of ``spec`` not yet stored in ``out_dir/results.sqlite``,
+    unfinished ones from their latest checkpoint. Progress goes to ``console`` (stderr):
+    bars on a terminal, else a plain line at most every ``progress_every`` seconds."""
+    if not progress_every > 0:
+        raise ValueError(f"progress_every must be positive, got {progress_every!r}")
     out = Path(out_dir)
     database = out / "results.sqlite"
     console = console or Console(stderr=True)
@@ -251,7 +318,8 @@ def run_experiment(
             else:
                 with _signals_held():
                     backend = LocalBackend(workers)
-            _drive(spec, pending, backend, store, summary, show_progress, console)
+            display = _Shown(show_progress, console, progress_every)
+            _drive(spec, pending, backend, store, summary, display)
         finally:
             if backend is not None:
                 backend.close()
@@ -287,47 +355,71 @@ def _signals_held() -> Iterator[None]:
             signal.raise_signal(signum)
 
 
+@dataclass(frozen=True)
+class _Shown:
+    """How to show a run's progress (see ``sim.experiment.progress``)."""
+
+    show: bool
+    console: Console
+    every: float
+
+
+def _usable_checkpoints(
+    spec: ExperimentSpec, store: ResultStore, pending: list[TrialKey], summary: RunSummary,
+    console: Console,
+) -> dict[str, Checkpoint]:  # fmt: skip
+    """The stored checkpoints of pending trials that may be resumed; the others are
+    deleted, each with a message saying why (another source version, damage)."""
+    usable: dict[str, Checkpoint] = {}
+    wanted = {k.trial_id: k for k in pending}
+    for trial_id, checkpoint in store.checkpoints().items():
+        key = wanted.get(trial_id)
+        if key is None:
+            continue
+        try:
+            check(checkpoint, trial_id, task_digest(trial_id, dict(spec.robot),
+                                                    dict(spec.world)))  # fmt: skip
+        except CheckpointError as exc:
+            _refused(store, summary, console, trial_id, str(exc))
+        else:
+            usable[trial_id] = checkpoint
+    return usable
+
+
+def _refused(
+    store: ResultStore, summary: RunSummary, console: Console, trial_id: str, why: str
+) -> None:
+    store.drop_checkpoint(trial_id)
+    summary.refused.append(why)
+    console.print(f"[yellow]{why}; trial {trial_id} starts again from its first "
+                  "iteration[/yellow]", soft_wrap=True)  # fmt: skip
+
+
 def _drive(
     spec: ExperimentSpec,
     pending: list[TrialKey],
     backend: Backend,
     store: ResultStore,
     summary: RunSummary,
-    show_progress: bool,
-    console: Console,
+    shown: _Shown,
 ) -> None:
-    def task_of(key: TrialKey) -> TrialTask:
-        return TrialTask(key, spec.iterations, spec.robot_for(key.cell), dict(spec.world))
+    console = shown.console
+    latest = _usable_checkpoints(spec, store, pending, summary, console)
 
+    def task_of(key: TrialKey) -> TrialTask:
+        return TrialTask(key, spec.iterations, spec.robot_for(key.cell), dict(spec.world),
+                         resume=latest.get(key.trial_id))  # fmt: skip
+
+    tally = Tally(summary.total, spec.iterations, summary.already_done)
+    tally.running.update({tid: c.iterations for tid, c in latest.items()})
+    tally.start_iterations = tally.done_iterations
     running: dict[str, tuple[TrialKey, Handle]] = {
         k.trial_id: (k, backend.submit(task_of(k))) for k in pending
     }
-    progress = Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TextColumn("eta"),
-        TimeRemainingColumn(),
-        console=console,
-        disable=not show_progress,
-        transient=False,
-    )
-    total_iterations = len(pending) * spec.iterations
-    with progress:
-        label = f"grid ({summary.already_done} of {summary.total} trials stored)"
-        grid = progress.add_task(label, total=total_iterations)
-        bars: dict[str, TaskID] = {}
-        seen: dict[str, int] = {}
+    with make_display(tally, console, shown.show, shown.every) as display:
         while running:
-            for trial_id, count in backend.progress():
-                if trial_id not in running:
-                    continue
-                if trial_id not in bars:
-                    bars[trial_id] = progress.add_task(f"  {trial_id}", total=spec.iterations)
-                progress.update(bars[trial_id], completed=count)
-                progress.advance(grid, count - seen.get(trial_id, 0))
-                seen[trial_id] = count
+            for event in backend.events():
+                _take_event(event, running, latest, store, summary, tally, display, console)
             finished = [tid for tid, (_, h) in running.items() if h.done()]
             broken = False
             for trial_id in finished:
@@ -341,30 +433,65 @@ def _drive(
                 except Exception as exc:
                     store.write_failure(trial_id, "".join(traceback.format_exception(exc)))
                     summary.failed.append(trial_id)
+                    tally.failed += 1
                     console.print(f"[red]trial {trial_id} failed[/red]: {exc!r}")
                 else:
-                    store.write_trial(result)
+                    store.write_trial(result)  # deletes its checkpoint in the same commit
+                    latest.pop(trial_id, None)
+                    backend.forget(trial_id)
                     summary.ran += 1
-                if trial_id in bars:
-                    progress.remove_task(bars.pop(trial_id))
-                progress.advance(grid, spec.iterations - seen.pop(trial_id, 0))
-                progress.update(
-                    grid,
-                    description=(
-                        f"grid ({summary.already_done + summary.ran} of {summary.total} "
-                        "trials stored)"
-                    ),
-                )
+                    tally.stored += 1
+                tally.running.pop(trial_id, None)
+                display.finished(trial_id)
             if broken:
                 if not backend.recover():
                     summary.failed.extend(running)
                     console.print("[red]worker processes keep dying; stopping[/red]")
                     return
-                console.print("[yellow]a worker process died; restarting the pool[/yellow]")
+                console.print("[yellow]a worker process died; restarting the pool; its "
+                              "trials continue from their checkpoints[/yellow]")  # fmt: skip
                 for trial_id, (key, _) in list(running.items()):
-                    if trial_id in bars:
-                        progress.remove_task(bars.pop(trial_id))
-                    progress.advance(grid, -seen.pop(trial_id, 0))
+                    # back to what its checkpoint holds, until it reports again
+                    tally.running.pop(trial_id, None)
+                    if trial_id in latest:
+                        tally.running[trial_id] = latest[trial_id].iterations
+                    display.finished(trial_id)
                     running[trial_id] = (key, backend.submit(task_of(key)))
+            display.tick()
             if not finished:
                 time.sleep(0.2)
+
+
+def _take_event(
+    event: Any,
+    running: dict[str, tuple[TrialKey, Handle]],
+    latest: dict[str, Checkpoint],
+    store: ResultStore,
+    summary: RunSummary,
+    tally: Tally,
+    display: Any,
+    console: Console,
+) -> None:
+    """Act on one worker event (see ``work``); events of trials no longer running
+    (a late report of a finished trial) are ignored."""
+    kind, trial_id = str(event[0]), str(event[1])
+    if trial_id not in running:
+        return
+    if kind == "checkpoint":
+        checkpoint = _checkpoint_of(event)
+        if trial_id not in latest or checkpoint.iterations > latest[trial_id].iterations:
+            latest[trial_id] = checkpoint
+            store.write_checkpoint(checkpoint)
+        return
+    if kind == "refused":
+        latest.pop(trial_id, None)
+        _refused(store, summary, console, trial_id, str(event[2]))
+        tally.running[trial_id] = 0
+    elif kind == "resumed":
+        summary.resumed[trial_id] = int(event[2])
+        tally.running[trial_id] = int(event[2])
+        console.print(f"trial {trial_id} resumed after {int(event[2])} iterations",
+                      markup=False, highlight=False, soft_wrap=True)  # fmt: skip
+    elif kind == "progress":
+        tally.running[trial_id] = int(event[2])
+    display.update(trial_id)

@@ -4,7 +4,8 @@ Layout: ``meta`` (the run's grid document and its hash), ``trials`` (one row per
 finished trial), ``robot_iterations`` (per robot and iteration), ``iterations`` (per
 iteration), ``groundings`` (every robot's groundings at the end of a trial, in world and
 own coordinates), ``maps`` (the own maps of the first robots of a trial, for the
-Fig 14.2 analogue) and ``failures`` (trials whose worker raised, with the error).
+Fig 14.2 analogue), ``failures`` (trials whose worker raised, with the error) and
+``checkpoints`` (the latest checkpoint of each unfinished trial, see below).
 
 Crash safety. The database runs in WAL mode; every trial's rows are written in one
 transaction together with its ``trials`` row, and only the coordinating process ever
@@ -19,6 +20,16 @@ One writer at a time. Opening a store to run (with a spec) takes an exclusive lo
 same directory is refused at once with ``StoreBusyError`` (otherwise it would compute
 the same trials and crash on the first duplicate). The operating system drops the lock
 when its process dies, so a killed run never leaves a stale one.
+
+Checkpoints. A trial in progress saves its state after every iteration
+(``sim.experiment.checkpoint``); the workers send it to the coordinator, which keeps
+the latest one per trial in ``checkpoints``, one row replaced in one transaction (a
+checkpoint is there whole or not at all). Finishing a trial writes its rows and deletes
+its checkpoint in the same transaction, so a killed run holds, for every trial, either
+its results, or its latest checkpoint, or nothing. They live here rather than as files
+beside the store because only the coordinator writes, and a Dask worker on another
+machine may share no file system with it; and because one transaction then covers both
+a trial's results and the end of its checkpoint.
 
 Never overwritten. Before anything is written, a file that is not SQLite, is damaged
 (``PRAGMA quick_check``) or holds tables of some other program is refused and left as
@@ -38,6 +49,7 @@ from contextlib import closing
 from pathlib import Path
 from typing import IO, Any
 
+from .checkpoint import Checkpoint
 from .spec import Cell, ExperimentSpec
 
 __all__ = ["SCHEMA_VERSION", "GridMismatchError", "ResultStore", "StoreBusyError", "StoreError"]
@@ -75,6 +87,9 @@ CREATE TABLE IF NOT EXISTS maps (
 CREATE TABLE IF NOT EXISTS failures (
     trial_id TEXT NOT NULL, attempt INTEGER NOT NULL, error TEXT NOT NULL,
     PRIMARY KEY (trial_id, attempt));
+CREATE TABLE IF NOT EXISTS checkpoints (
+    trial_id TEXT PRIMARY KEY, iterations INTEGER NOT NULL, fingerprint TEXT NOT NULL,
+    task TEXT NOT NULL, digest TEXT NOT NULL, state BLOB NOT NULL);
 """
 
 _ROBOT_COLS = (
@@ -87,7 +102,10 @@ _ITER_COLS = (
     "demonstration_invitations", "conflicts", "stats",
 )  # fmt: skip
 _GROUNDING_COLS = ("robot", "label", "x", "y", "own_x", "own_y", "refcount")
-_TABLES = ("meta", "trials", "robot_iterations", "iterations", "groundings", "maps", "failures")
+_TABLES = (
+    "meta", "trials", "robot_iterations", "iterations", "groundings", "maps", "failures",
+    "checkpoints",
+)  # fmt: skip
 
 
 class StoreError(RuntimeError):
@@ -295,6 +313,7 @@ class ResultStore:
         trial_id = result["trial_id"]
         cell = Cell.from_key(result["cell"])  # the variant, if any, is in the key only
         with self.transaction() as db:
+            db.execute("DELETE FROM checkpoints WHERE trial_id = ?", (trial_id,))
             db.execute(
                 "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (
@@ -326,6 +345,36 @@ class ResultStore:
                     for m in result["maps"]
                 ],
             )  # fmt: skip
+
+    def write_checkpoint(self, checkpoint: Checkpoint) -> bool:
+        """Keep ``checkpoint`` as its trial's latest, unless the store holds a later
+        one or the trial is finished; True if it was kept. Atomic: the trial's
+        checkpoint row is replaced in one transaction."""
+        c = checkpoint
+        with self._errors("cannot store a checkpoint"), self.transaction() as db:
+            if db.execute("SELECT 1 FROM trials WHERE trial_id = ?", (c.trial_id,)).fetchone():
+                return False
+            cur = db.execute(
+                "INSERT INTO checkpoints VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (trial_id) "
+                "DO UPDATE SET iterations = excluded.iterations, fingerprint = "
+                "excluded.fingerprint, task = excluded.task, digest = excluded.digest, "
+                "state = excluded.state WHERE excluded.iterations > checkpoints.iterations",
+                (c.trial_id, c.iterations, c.fingerprint, c.task, c.digest, c.state),
+            )
+            return cur.rowcount > 0
+
+    def checkpoints(self) -> dict[str, Checkpoint]:
+        """The latest checkpoint of every unfinished trial that has one."""
+        with self._errors("cannot read"):
+            rows = self.db.execute(
+                "SELECT trial_id, iterations, fingerprint, task, digest, state FROM checkpoints"
+            ).fetchall()
+        return {r[0]: Checkpoint(r[0], int(r[1]), r[2], r[3], r[4], bytes(r[5])) for r in rows}
+
+    def drop_checkpoint(self, trial_id: str) -> None:
+        """Delete a trial's checkpoint (one that was refused)."""
+        with self._errors("cannot write"), self.transaction() as db:
+            db.execute("DELETE FROM checkpoints WHERE trial_id = ?", (trial_id,))
 
     def note_code(self, fingerprint: str) -> bool:
         """Record the sources' fingerprint for this session of the run; True if an

@@ -23,6 +23,7 @@ to any worker and back.
 from __future__ import annotations
 
 import math
+import time
 import zlib
 from collections import Counter
 from collections.abc import Callable
@@ -36,13 +37,16 @@ from sim.collector import quiet_collector
 from sim.layout import Layout, load_layout
 from sim.world import World
 
+from .checkpoint import Checkpoint, make_checkpoint, restore, task_digest
 from .spec import Cell, TrialKey, world_config
 
 __all__ = [
     "LEARNT",
     "MAP_ROBOTS",
     "Placement",
+    "TrialRun",
     "TrialTask",
+    "drive_trial",
     "placements",
     "run_trial",
 ]
@@ -71,12 +75,14 @@ class Placement:
 
 @dataclass(frozen=True)
 class TrialTask:
-    """Everything a worker needs to run one trial: plain, picklable data."""
+    """Everything a worker needs to run one trial: plain, picklable data; ``resume`` is
+    the trial's latest checkpoint, if it has one."""
 
     trial: TrialKey
     iterations: int
     robot: dict[str, Any] = field(default_factory=dict)
     world: dict[str, Any] = field(default_factory=dict)
+    resume: Checkpoint | None = None
 
 
 def placements(
@@ -187,87 +193,170 @@ def _run_iteration(
     return robot_rows, summary
 
 
-def run_trial(task: TrialTask, progress: Progress | None = None) -> dict[str, Any]:
+class TrialRun:
+    """A trial in progress: its world, its team and the rows of the iterations run.
+
+    ``TrialRun(task)`` builds the trial afresh; ``TrialRun(task, resume=checkpoint)``
+    continues it from a checkpoint (``sim.experiment.checkpoint``), or raises
+    ``CheckpointError`` if the checkpoint is refused. ``run_iteration()`` runs the next
+    iteration, ``checkpoint()`` saves the state between two iterations and ``result()``
+    is the trial's result once every iteration has run.
+    """
+
+    def __init__(self, task: TrialTask, resume: Checkpoint | None = None) -> None:
+        self.task = task
+        cell: Cell = task.trial.cell
+        self.config = world_config(task.world)
+        self.layout = load_layout(cell.layout_name)
+        self.ids = list(range(1, cell.team_size + 1))
+        self.give_up = float(task.robot.get("give_up_time", 600.0))
+        self.steps_limit = round(self.give_up * self.config.control_rate)
+        self.digest = task_digest(task.trial.trial_id, task.robot, task.world)
+        self.resumed_from = 0
+        if resume is not None:
+            state = restore(resume, task.trial.trial_id, self.digest)
+            self.world: World = state["world"]
+            self.agents: dict[int, RobotAgent] = state["agents"]
+            self.robot_rows: list[dict[str, Any]] = state["robot_rows"]
+            self.iteration_rows: list[dict[str, Any]] = state["iteration_rows"]
+            self.wall_before: float = state["wall_seconds"]
+            self._started = time.perf_counter()
+            self.resumed_from = len(self.iteration_rows)
+            return
+        seed = task.trial.seed
+        params = dict(task.robot)
+        params["strategy"] = cell.strategy
+        params["reference"] = cell.reference
+        self.world = World(self.layout, np.random.default_rng([seed, _WORLD_STREAM]), self.config)
+        agent_rngs = np.random.default_rng([seed, _AGENT_STREAM]).spawn(cell.team_size)
+        first = self._placement(0)
+        self.agents = {}
+        for robot_id, rng in zip(self.ids, agent_rngs, strict=True):
+            self.agents[robot_id] = make_robot_agent(robot_id, rng, params)
+            self.world.add_robot(robot_id, self.agents[robot_id], pose=first.poses[robot_id])
+        self.robot_rows = []
+        self.iteration_rows = []
+        self.wall_before = 0.0
+        self._started = time.perf_counter()
+
+    @property
+    def done(self) -> int:
+        """Iterations finished."""
+        return len(self.iteration_rows)
+
+    def _placement(self, iteration: int) -> Placement:
+        cell = self.task.trial.cell
+        return placements(
+            self.layout, cell.team_size, self.task.trial.seed, iteration,
+            self.config.robot.radius, self.config.spawn_separation,
+        )  # fmt: skip
+
+    def run_iteration(self) -> None:
+        """Run the next iteration and keep its rows."""
+        iteration = self.done
+        rows, summary = _run_iteration(
+            self.world, self.agents, self._placement(iteration), iteration,
+            self.steps_limit, self.give_up,
+        )  # fmt: skip
+        self.robot_rows.extend(rows)
+        self.iteration_rows.append(summary)
+
+    def wall_seconds(self) -> float:
+        """Wall time spent on the trial so far, earlier sessions of a resumed trial
+        included (a measurement, never part of a result)."""
+        return self.wall_before + time.perf_counter() - self._started
+
+    def checkpoint(self) -> Checkpoint:
+        """The trial's state now, between two iterations."""
+        state = {
+            "world": self.world,
+            "agents": self.agents,
+            "robot_rows": self.robot_rows,
+            "iteration_rows": self.iteration_rows,
+            "wall_seconds": self.wall_seconds(),
+        }
+        return make_checkpoint(self.task.trial.trial_id, self.done, self.digest, state)
+
+    def result(self) -> dict[str, Any]:
+        """The trial's results as plain data (see the module docstring)."""
+        world, agents, ids = self.world, self.agents, self.ids
+        groundings = []
+        for robot_id in ids:
+            frame = world.frame(robot_id)
+            for g in agents[robot_id].store:
+                wx, wy = frame.to_world(g.x, g.y)
+                groundings.append(
+                    {
+                        "robot": robot_id,
+                        "label": g.label,
+                        "x": wx,
+                        "y": wy,
+                        "own_x": g.x,
+                        "own_y": g.y,
+                        "refcount": g.refcount,
+                    }
+                )
+        maps = []
+        for robot_id in ids[:MAP_ROBOTS]:
+            grid = agents[robot_id].grid
+            states = np.ascontiguousarray(grid.states(), dtype=np.int8)
+            frame = world.frame(robot_id)
+            maps.append(
+                {
+                    "robot": robot_id,
+                    "shape": list(states.shape),
+                    "states": zlib.compress(states.tobytes()),
+                    "origin_cell": list(grid.origin_cell),
+                    "resolution": grid.resolution,
+                    "frame": [frame.ox, frame.oy, frame.phi],
+                }
+            )
+        return {
+            "trial_id": self.task.trial.trial_id,
+            "cell": self.task.trial.cell.key,
+            "seed": self.task.trial.seed,
+            "iterations": self.iteration_rows,
+            "robots": self.robot_rows,
+            "groundings": groundings,
+            "maps": maps,
+            "dropped_messages": sum(world.dropped_messages.values()),
+            "invalid_actions": sum(world.invalid_actions.values()),
+        }
+
+
+def run_trial(
+    task: TrialTask,
+    progress: Progress | None = None,
+    on_checkpoint: Callable[[Checkpoint], None] | None = None,
+    resume: Checkpoint | None = None,
+) -> dict[str, Any]:
     """Run one trial; returns its results as plain data (see the module docstring).
 
-    ``progress(trial_id, iterations_done)`` is called after every iteration.
+    ``progress(trial_id, iterations_done)`` is called after every iteration (and once
+    at the start of a resumed trial). With ``on_checkpoint``, the trial's checkpoint is
+    made after every iteration but the last and handed to it before ``progress``.
+    ``resume`` continues the trial from a checkpoint (``CheckpointError`` if refused).
     """
-    cell: Cell = task.trial.cell
-    seed = task.trial.seed
-    trial_id = task.trial.trial_id
-    config = world_config(task.world)
-    layout = load_layout(cell.layout_name)
-    params = dict(task.robot)
-    params["strategy"] = cell.strategy
-    params["reference"] = cell.reference
-    give_up = float(params.get("give_up_time", 600.0))
-    world = World(layout, np.random.default_rng([seed, _WORLD_STREAM]), config)
-    agent_rngs = np.random.default_rng([seed, _AGENT_STREAM]).spawn(cell.team_size)
-    radius = config.robot.radius
-    ids = list(range(1, cell.team_size + 1))
-    first = placements(layout, cell.team_size, seed, 0, radius, config.spawn_separation)
-    agents: dict[int, RobotAgent] = {}
-    for robot_id, rng in zip(ids, agent_rngs, strict=True):
-        agents[robot_id] = make_robot_agent(robot_id, rng, params)
-        world.add_robot(robot_id, agents[robot_id], pose=first.poses[robot_id])
+    return drive_trial(TrialRun(task, resume), progress, on_checkpoint)
 
-    robot_rows: list[dict[str, Any]] = []
-    iteration_rows: list[dict[str, Any]] = []
-    steps_limit = round(give_up * config.control_rate)
+
+def drive_trial(
+    run: TrialRun,
+    progress: Progress | None = None,
+    on_checkpoint: Callable[[Checkpoint], None] | None = None,
+) -> dict[str, Any]:
+    """Run the remaining iterations of ``run`` (see ``run_trial``); its result."""
+    trial_id = run.task.trial.trial_id
+    total = run.task.iterations
+    if run.resumed_from and progress is not None:
+        progress(trial_id, run.done)
     # the world and the team are built: from here on the loop's own churn is all the
     # collector need watch (sim.collector)
     with quiet_collector():
-        for iteration in range(task.iterations):
-            place = first
-            if iteration > 0:
-                place = placements(
-                    layout, cell.team_size, seed, iteration, radius, config.spawn_separation
-                )
-            rows, summary = _run_iteration(world, agents, place, iteration, steps_limit, give_up)
-            robot_rows.extend(rows)
-            iteration_rows.append(summary)
+        while run.done < total:
+            run.run_iteration()
+            if on_checkpoint is not None and run.done < total:
+                on_checkpoint(run.checkpoint())
             if progress is not None:
-                progress(trial_id, iteration + 1)
-
-    groundings = []
-    for robot_id in ids:
-        frame = world.frame(robot_id)
-        for g in agents[robot_id].store:
-            wx, wy = frame.to_world(g.x, g.y)
-            groundings.append(
-                {
-                    "robot": robot_id,
-                    "label": g.label,
-                    "x": wx,
-                    "y": wy,
-                    "own_x": g.x,
-                    "own_y": g.y,
-                    "refcount": g.refcount,
-                }
-            )
-    maps = []
-    for robot_id in ids[:MAP_ROBOTS]:
-        grid = agents[robot_id].grid
-        states = np.ascontiguousarray(grid.states(), dtype=np.int8)
-        frame = world.frame(robot_id)
-        maps.append(
-            {
-                "robot": robot_id,
-                "shape": list(states.shape),
-                "states": zlib.compress(states.tobytes()),
-                "origin_cell": list(grid.origin_cell),
-                "resolution": grid.resolution,
-                "frame": [frame.ox, frame.oy, frame.phi],
-            }
-        )
-    return {
-        "trial_id": trial_id,
-        "cell": cell.key,
-        "seed": seed,
-        "iterations": iteration_rows,
-        "robots": robot_rows,
-        "groundings": groundings,
-        "maps": maps,
-        "dropped_messages": sum(world.dropped_messages.values()),
-        "invalid_actions": sum(world.invalid_actions.values()),
-    }
+                progress(trial_id, run.done)
+    return run.result()
