@@ -412,7 +412,6 @@ def _drive(
 
     tally = Tally(summary.total, spec.iterations, summary.already_done)
     tally.running.update({tid: c.iterations for tid, c in latest.items()})
-    tally.start_iterations = tally.done_iterations
     running: dict[str, tuple[TrialKey, Handle]] = {
         k.trial_id: (k, backend.submit(task_of(k))) for k in pending
     }
@@ -489,9 +488,9 @@ def _take_event(
         tally.running[trial_id] = 0
     elif kind == "resumed":
         summary.resumed[trial_id] = int(event[2])
-        tally.running[trial_id] = int(event[2])
+        tally.running[trial_id] = int(event[2])  # held by the checkpoint, not run now
         console.print(f"trial {trial_id} resumed after {int(event[2])} iterations",
                       markup=False, highlight=False, soft_wrap=True)  # fmt: skip
     elif kind == "progress":
-        tally.running[trial_id] = int(event[2])
+        tally.report(trial_id, int(event[2]))
     display.update(trial_id)

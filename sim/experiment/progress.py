@@ -49,10 +49,13 @@ class Tally:
     failed: int = 0
     running: dict[str, int] = field(default_factory=dict)
     started: float = field(default_factory=time.monotonic)
-    start_iterations: int = 0
+    ran: int = 0
+    """Iterations run in this session (of failed trials too): the rate of the ETA."""
 
-    def __post_init__(self) -> None:
-        self.start_iterations = self.done_iterations
+    def report(self, trial_id: str, done: int) -> None:
+        """A trial reports ``done`` iterations (after one more, or on resuming)."""
+        self.ran += max(0, done - self.running.get(trial_id, 0))
+        self.running[trial_id] = done
 
     @property
     def total_iterations(self) -> int:
@@ -71,10 +74,9 @@ class Tally:
     def eta(self, now: float | None = None) -> float | None:
         """Seconds left at this session's rate so far; None before any iteration."""
         elapsed = (now if now is not None else time.monotonic()) - self.started
-        done = self.done_iterations - self.start_iterations
-        if done <= 0 or elapsed <= 0:
+        if self.ran <= 0 or elapsed <= 0:
             return None
-        return self.left_iterations * elapsed / done
+        return self.left_iterations * elapsed / self.ran
 
     def line(self, now: float | None = None) -> str:
         now = now if now is not None else time.monotonic()
