@@ -9,6 +9,9 @@
 - ``report RUN_DIR [--out DIR]``: write the figures and the report page of a run (into
   ``RUN_DIR/report``, or DIR: a run in a read-only directory can still be reported).
 - ``bench``: time trials on one core (see ``sim.experiment.bench``).
+- ``estimate EXPERIMENT [--iterations K] [--cores N]``: the core-hours of a whole
+  preset, with an interval, and its wall time on N cores, from a timed stratified
+  sample of its trials (see ``sim.experiment.estimate``).
 
 Exit codes: 0 done, 1 some trials failed (rerun to retry them), 2 bad input (or a
 store, directory or scheduler that cannot be used), 130 interrupted (Ctrl-C), 143
@@ -131,12 +134,19 @@ def main(argv: list[str] | None = None) -> int:
                      help="where the page goes (docs/results of this checkout)")  # fmt: skip
     bench = sub.add_parser("bench", help="time trials on one core")
     bench.add_argument("rest", nargs=argparse.REMAINDER)
+    estimate = sub.add_parser("estimate", help="estimate a preset's core-hours from a sample",
+                              add_help=False)  # fmt: skip
+    estimate.add_argument("rest", nargs=argparse.REMAINDER)
     args = parser.parse_args(argv)
 
     if args.command == "bench":
         from .bench import main as bench_main
 
         return bench_main(args.rest)
+    if args.command == "estimate":
+        from .estimate import main as estimate_main
+
+        return estimate_main(args.rest)
     if args.command == "report":
         return _report(args.run_dir, args.out)
     if args.command == "results":
