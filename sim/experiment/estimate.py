@@ -7,10 +7,12 @@ interval and the wall time on N cores (default: this machine's).
 
 The sample. The preset's configurations are its (team size, arena, layout) triples;
 its arms the (strategy, reference) pairs, the control among them. The sample takes one
-cell of every configuration, the arm each time the one sampled least so far among
-those the configuration has, then one more cell for any arm still missing; each cell
-runs with one of the preset's seeds, in turn. So every team size, arena, layout, arm
-and every configuration is timed (32 cells for ``paper``, 3 for ``quick``).
+cell of every configuration, each time the arm (of those the configuration has) sampled
+least so far with that team size, arena and layout, so that no arm follows another
+factor; then one cell for any arm still missing, and more cells while the effects
+cannot all be told apart; each cell runs with one of the preset's seeds, in turn. So
+every team size, arena, layout, arm and configuration is timed (32 cells for
+``paper``, 3 for ``quick``).
 
 The model. A trial costs the set-up of its world and team, then its iterations; an
 iteration costs the CPU time of simulating every robot while it is in the arena (it
@@ -84,21 +86,32 @@ def sample_cells(spec: ExperimentSpec) -> list[TrialKey]:
     for cell in cells:
         by_configuration.setdefault(cell.configuration, []).append(cell)
     picked: list[Cell] = []
-    uses: Counter[tuple[str, str]] = Counter()
+    pairs: Counter[tuple[int, object, tuple[str, str]]] = Counter()
+
+    def take(cell: Cell) -> None:
+        picked.append(cell)
+        for f, value in enumerate(_factors(cell)[:-1]):
+            pairs[f, value, _arm(cell)] += 1
+
+    def spread(cell: Cell) -> tuple[int, int]:
+        """How often the cell's arm was taken with its team size, arena and layout, and
+        in all: the least first, so that arms do not follow the other factors."""
+        arm = _arm(cell)
+        with_levels = sum(pairs[f, v, arm] for f, v in enumerate(_factors(cell)[:-1]))
+        return (with_levels, sum(1 for p in picked if _arm(p) == arm))
+
     for configuration in sorted(by_configuration):
         options = by_configuration[configuration]
-        choice = min(options, key=lambda c: (uses[_arm(c)], options.index(c)))
-        picked.append(choice)
-        uses[_arm(choice)] += 1
+        take(min(options, key=lambda c: (*spread(c), options.index(c))))
     for cell in cells:
-        if _arm(cell) not in uses:
-            # the configuration sampled least often so far that runs this arm
-            choice = min(
-                (c for c in cells if _arm(c) == _arm(cell)),
-                key=lambda c: (sum(p.configuration == c.configuration for p in picked), c),
-            )
-            picked.append(choice)
-            uses[_arm(choice)] += 1
+        if all(_arm(p) != _arm(cell) for p in picked):
+            take(min((c for c in cells if _arm(c) == _arm(cell)), key=lambda c: (*spread(c), c)))
+    # then cells until every effect can be told apart from the others (full rank)
+    levels = _levels(cells)
+    while np.linalg.matrix_rank(_design(levels, picked)) < len(_design_row(levels, cells[0])):
+        rank = np.linalg.matrix_rank(_design(levels, picked))
+        take(next(c for c in cells if c not in picked
+                  and np.linalg.matrix_rank(_design(levels, [*picked, c])) > rank))  # fmt: skip
     return [TrialKey(c, spec.seeds[i % len(spec.seeds)]) for i, c in enumerate(picked)]
 
 
@@ -178,6 +191,10 @@ def _levels(cells: Sequence[Cell]) -> tuple[tuple[object, ...], ...]:
     )
 
 
+def _design(levels: tuple[tuple[object, ...], ...], cells: Sequence[Cell]) -> np.ndarray:
+    return np.array([_design_row(levels, c) for c in cells])
+
+
 def _design_row(levels: tuple[tuple[object, ...], ...], cell: Cell) -> np.ndarray:
     """Intercept, then one indicator per level of each factor but its first."""
     values = [1.0]
@@ -192,7 +209,7 @@ def fit(
 ) -> Fit:  # fmt: skip
     """Fit the model on ``samples`` (``pick[s]``: which of sample s's iterations to use,
     for the bootstrap; default all)."""
-    x = np.array([_design_row(levels, s.key.cell) for s in samples])
+    x = _design(levels, [s.key.cell for s in samples])
     stay, rate = [], []
     for index, s in enumerate(samples):
         chosen = pick[index] if pick is not None else range(len(s.cpu))
@@ -246,6 +263,10 @@ def estimate(spec: ExperimentSpec, samples: Sequence[Sample], seed: int = 0) -> 
     ]
     if missing:
         raise ValueError(f"the sample misses {', '.join(missing)}: it cannot model them")
+    x = _design(levels, [s.key.cell for s in samples])
+    if np.linalg.matrix_rank(x) < x.shape[1]:
+        raise ValueError("the sample cannot tell the effects of team size, arena, layout and "
+                         "arm apart (use sample_cells)")  # fmt: skip
     per_cell = len(spec.seeds)
 
     def total(model: Fit) -> float:

@@ -1,0 +1,106 @@
+"""The preset estimate: its sample covers every team size, arena, layout, arm and
+configuration, its model recovers known costs, and the command prints the estimate."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+from exp_testkit import write_tiny
+
+from sim.experiment import load_spec
+from sim.experiment.estimate import Sample, estimate, main, sample_cells
+
+
+def test_the_paper_sample_covers_every_level_and_configuration() -> None:
+    spec = load_spec("paper")
+    keys = sample_cells(spec)
+    cells = [k.cell for k in keys]
+    every = set(spec.cells)
+    assert {c.configuration for c in cells} == {c.configuration for c in every}
+    assert {(c.strategy, c.reference) for c in cells} == {(c.strategy, c.reference) for c in every}
+    assert 32 <= len(keys) <= 36 and set(cells) <= every  # one cell per configuration, and a few
+    assert {k.seed for k in keys} == set(spec.seeds)
+    # every arm's effect rests on more than one trial (symbolic arms exist only in the
+    # 8 split configurations, so they are sampled less than the others)
+    counts = [sum((c.strategy, c.reference) == arm for c in cells)
+              for arm in {(c.strategy, c.reference) for c in cells}]  # fmt: skip
+    assert min(counts) >= 2
+
+
+def test_an_arm_of_a_single_configuration_is_sampled_too() -> None:
+    cells = [k.cell for k in sample_cells(load_spec("quick"))]
+    assert sorted((c.strategy, c.reference) for c in cells) == [
+        ("label_at_meeting", "indexical"), ("label_at_meeting", "symbolic"), ("none", "indexical")
+    ]  # fmt: skip
+
+
+def _true_cost(team: int, arena: int, layout: str, strategy: str) -> tuple[float, float]:
+    """A multiplicative model: (seconds a robot stays, CPU per robot-second)."""
+    stay = 30.0 * (1.5 if arena == 11 else 1.0) * {"open": 1.0, "office": 2.0}[layout]
+    stay *= 0.8 if strategy != "none" else 1.0
+    rate = 0.004 * (1 + 0.1 * math.log2(team)) * (1.2 if strategy != "none" else 1.0)
+    return stay, rate
+
+
+def test_the_model_recovers_known_costs_of_cells_it_did_not_sample(tmp_path: Path) -> None:
+    text = write_tiny(tmp_path).read_text().replace('team_sizes = [2]', 'team_sizes = [2, 4]')
+    text = text.replace('arenas = [8]', 'arenas = [8, 11]')
+    text = text.replace('layouts = ["open"]', 'layouts = ["open", "office"]')
+    (tmp_path / "grid.toml").write_text(text)
+    spec = load_spec(tmp_path / "grid.toml")
+    keys = sample_cells(spec)
+    assert len(keys) < len(spec.cells)  # 8 configurations x 2 arms, 8 sampled
+    samples = []
+    for key in keys:
+        c = key.cell
+        stay, rate = _true_cost(c.team_size, c.arena, c.layout, c.strategy)
+        robot_seconds = (stay * c.team_size,) * 3
+        cpu = tuple(r * rate for r in robot_seconds)
+        samples.append(Sample(key, 0.5 * c.team_size, cpu, robot_seconds, wall=1.0))
+    result = estimate(spec, samples)
+    expected = 0.0
+    for key in spec.trials():
+        c = key.cell
+        stay, rate = _true_cost(c.team_size, c.arena, c.layout, c.strategy)
+        cost = 0.5 * c.team_size + spec.iterations * c.team_size * stay * rate
+        assert result.trial_seconds[key.trial_id] == pytest.approx(cost)
+        expected += cost
+    assert result.core_hours == pytest.approx(expected / 3600)
+    # identical iterations: nothing for the bootstrap to vary
+    assert result.low == pytest.approx(result.core_hours)
+    assert result.high == pytest.approx(result.core_hours)
+    # one core runs everything; many cores wait for the longest trial
+    assert result.wall_hours(spec, 1) == pytest.approx(expected / 3600)
+    longest = max(result.trial_seconds.values()) / 3600
+    assert result.wall_hours(spec, 1000) == pytest.approx(longest)
+
+
+def test_a_sample_that_misses_a_level_is_refused(tmp_path: Path) -> None:
+    spec = load_spec(write_tiny(tmp_path))
+    key = sample_cells(spec)[0]
+    with pytest.raises(ValueError, match="the sample misses arm"):
+        estimate(spec, [Sample(key, 1.0, (1.0,), (10.0,), 1.0)])
+
+
+def test_the_command_samples_and_prints_the_estimate(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = write_tiny(tmp_path, iterations=5, give_up=10.0)
+    assert main([str(spec), "--iterations", "1", "--cores", "2"]) == 0
+    captured = capsys.readouterr()
+    assert "[1/2] none/indexical/2/8/open/seed0" in captured.err
+    assert "[2/2] label_at_meeting/indexical/2/8/open/seed1" in captured.err
+    assert "iteration 1 of 1: " in captured.err
+    out = captured.out
+    assert "tiny: 4 trials of 5 iterations (2 cells x 2 seeds)" in out
+    assert "estimate: " in out and "core-hours (95 % interval " in out
+    assert "wall time on 2 core(s): " in out
+
+
+@pytest.mark.parametrize("argv", [["quick", "--iterations", "0"], ["quick", "--cores", "0"]])
+def test_bad_estimate_arguments_are_usage_errors(argv: list[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
