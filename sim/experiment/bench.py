@@ -2,7 +2,8 @@
 
 ``python -m sim.experiment.bench trial [--robots 16] [--layout office_11]
 [--iterations 200] [--strategy label_at_meeting] [--seed 0]`` times one trial on one
-core (in this process) and prints the wall time; with fewer iterations than
+core (in this process) and prints the wall time and the cost of its checkpoints (time
+to make one after each iteration, size, time to restore); with fewer iterations than
 ``--extrapolate-to`` (default 200) it also prints the time extrapolated linearly from
 the mean wall time per iteration, marked as an extrapolation. The issue's target for
 16 robots, 200 iterations, office 11x11: at most 15 minutes.
@@ -19,39 +20,71 @@ import math
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from refagent.robot import STRATEGIES
+from sim.collector import quiet_collector
 from sim.layout import layout_names
 
+from .checkpoint import Checkpoint
 from .spec import _MAX_TEAM, Cell, SpecError, TrialKey, load_spec
-from .trial import TrialTask, run_trial
+from .trial import TrialRun, TrialTask
 
-__all__ = ["main", "time_preset", "time_trial"]
+__all__ = ["TrialTiming", "main", "time_preset", "time_trial"]
 
 TRIAL_TARGET_SECONDS = 15 * 60.0
 QUICK_TARGET_SECONDS = 5 * 60.0
 
 
+@dataclass
+class TrialTiming:
+    """Wall seconds of a trial and of each iteration, and the cost of its checkpoints:
+    seconds to make each (after every iteration but the last, as a run does), their
+    compressed sizes in bytes, and the seconds to restore the last one."""
+
+    total: float
+    per_iteration: list[float]
+    checkpoint_seconds: list[float]
+    checkpoint_bytes: list[int]
+    restore_seconds: float | None
+    result: dict[str, Any]
+
+
 def time_trial(
     robots: int, layout: str, iterations: int, strategy: str, seed: int, give_up: float
-) -> tuple[float, list[float], dict[str, Any]]:
-    """Wall seconds of one trial and of each of its iterations, and its result."""
+) -> TrialTiming:
+    """Time one trial, its iterations and its checkpoints (see ``TrialTiming``)."""
     kind, arena = layout.rsplit("_", 1)
     cell = Cell(strategy, "indexical", robots, int(arena), kind)
-    marks: list[float] = []
-    started = time.perf_counter()
-
-    def progress(_: str, done: int) -> None:
-        marks.append(time.perf_counter() - started)
-        print(f"  iteration {done}: {marks[-1]:.1f} s elapsed", file=sys.stderr, flush=True)
-
     task = TrialTask(TrialKey(cell, seed), iterations, {"give_up_time": give_up})
-    result = run_trial(task, progress)
+    started = time.perf_counter()
+    run = TrialRun(task)
+    per: list[float] = []
+    made: list[float] = []
+    sizes: list[int] = []
+    last: Checkpoint | None = None
+    with quiet_collector():
+        while run.done < iterations:
+            t0 = time.perf_counter()
+            run.run_iteration()
+            per.append(time.perf_counter() - t0)
+            if run.done < iterations:
+                t0 = time.perf_counter()
+                last = run.checkpoint()
+                made.append(time.perf_counter() - t0)
+                sizes.append(last.size)
+            print(f"  iteration {run.done}: {time.perf_counter() - started:.1f} s elapsed",
+                  file=sys.stderr, flush=True)  # fmt: skip
+    result = run.result()
     total = time.perf_counter() - started
-    per = [b - a for a, b in zip([0.0, *marks], marks, strict=False)]
-    return total, per, result
+    restore = None
+    if last is not None:
+        t0 = time.perf_counter()
+        TrialRun(task, last)
+        restore = time.perf_counter() - t0
+    return TrialTiming(total, per, made, sizes, restore, result)
 
 
 def time_preset(name: str, workers: int | None) -> float:
@@ -95,15 +128,24 @@ def main(argv: list[str] | None = None) -> int:
               f"{QUICK_TARGET_SECONDS:.0f} s)")  # fmt: skip
         return 0
     _check_trial_args(trial, args)
-    total, per, result = time_trial(
+    timing = time_trial(
         args.robots, args.layout, args.iterations, args.strategy, args.seed, args.give_up
     )
+    total, per, result = timing.total, timing.per_iteration, timing.result
     simulated = sum(it["duration"] for it in result["iterations"])
     found = sum(r["found"] for r in result["robots"]) / max(1, len(result["robots"]))
     print(f"trial: {args.robots} robots, {args.layout}, {args.strategy}, "
           f"{args.iterations} iterations: {total:.1f} s wall on one core; "
           f"{simulated:.0f} s simulated ({simulated / total:.1f}x real time), "
           f"{100 * found:.0f} % of robot-iterations found the goal")  # fmt: skip
+    if timing.checkpoint_seconds:
+        made, sizes = timing.checkpoint_seconds, timing.checkpoint_bytes
+        share = sum(made) / sum(per[: len(made)])
+        print(f"checkpoints: {len(made)}, mean {1000 * sum(made) / len(made):.0f} ms to make "
+              f"(max {1000 * max(made):.0f} ms), {100 * share:.1f} % of the iterations they "
+              f"follow; {sum(sizes) / len(sizes) / 1e6:.2f} MB mean, {max(sizes) / 1e6:.2f} MB "
+              f"max (compressed); restoring the last: "
+              f"{1000 * (timing.restore_seconds or 0.0):.0f} ms")  # fmt: skip
     if args.iterations < args.extrapolate_to and per:
         mean = sum(per) / len(per)
         print(f"extrapolated to {args.extrapolate_to} iterations from {len(per)} measured "

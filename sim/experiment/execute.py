@@ -31,6 +31,7 @@ coordinator dies (kill -9), rather than computing on for a run that is gone.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import multiprocessing
 import os
 import signal
@@ -48,7 +49,7 @@ from typing import Any, Protocol
 
 from rich.console import Console
 
-from .checkpoint import Checkpoint, CheckpointError, check, code_fingerprint, task_digest
+from .checkpoint import Checkpoint, CheckpointError, check, code_fingerprint
 from .progress import PROGRESS_EVERY, Tally, make_display
 from .spec import ExperimentSpec, TrialKey
 from .store import ResultStore
@@ -365,20 +366,17 @@ class _Shown:
 
 
 def _usable_checkpoints(
-    spec: ExperimentSpec, store: ResultStore, pending: list[TrialKey], summary: RunSummary,
-    console: Console,
-) -> dict[str, Checkpoint]:  # fmt: skip
-    """The stored checkpoints of pending trials that may be resumed; the others are
-    deleted, each with a message saying why (another source version, damage)."""
+    tasks: dict[str, TrialTask], store: ResultStore, summary: RunSummary, console: Console
+) -> dict[str, Checkpoint]:
+    """The stored checkpoints of pending trials (``tasks``) that may be resumed; the
+    others are deleted, each with a message saying why (other sources, damage)."""
     usable: dict[str, Checkpoint] = {}
-    wanted = {k.trial_id: k for k in pending}
     for trial_id, checkpoint in store.checkpoints().items():
-        key = wanted.get(trial_id)
-        if key is None:
+        task = tasks.get(trial_id)
+        if task is None:
             continue
         try:
-            check(checkpoint, trial_id, task_digest(trial_id, dict(spec.robot),
-                                                    dict(spec.world)))  # fmt: skip
+            check(checkpoint, trial_id, task.digest)
         except CheckpointError as exc:
             _refused(store, summary, console, trial_id, str(exc))
         else:
@@ -404,11 +402,13 @@ def _drive(
     shown: _Shown,
 ) -> None:
     console = shown.console
-    latest = _usable_checkpoints(spec, store, pending, summary, console)
+    tasks = {k.trial_id: TrialTask(k, spec.iterations, spec.robot_for(k.cell), dict(spec.world))
+             for k in pending}  # fmt: skip
+    latest = _usable_checkpoints(tasks, store, summary, console)
 
     def task_of(key: TrialKey) -> TrialTask:
-        return TrialTask(key, spec.iterations, spec.robot_for(key.cell), dict(spec.world),
-                         resume=latest.get(key.trial_id))  # fmt: skip
+        """The trial's task, with its latest checkpoint."""
+        return dataclasses.replace(tasks[key.trial_id], resume=latest.get(key.trial_id))
 
     tally = Tally(summary.total, spec.iterations, summary.already_done)
     tally.running.update({tid: c.iterations for tid, c in latest.items()})

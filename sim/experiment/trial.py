@@ -84,6 +84,11 @@ class TrialTask:
     world: dict[str, Any] = field(default_factory=dict)
     resume: Checkpoint | None = None
 
+    @property
+    def digest(self) -> str:
+        """What the trial's state depends on besides the sources (``task_digest``)."""
+        return task_digest(self.trial.trial_id, self.robot, self.world)
+
 
 def placements(
     layout: Layout, team_size: int, seed: int, iteration: int, radius: float, separation: float
@@ -211,7 +216,7 @@ class TrialRun:
         self.ids = list(range(1, cell.team_size + 1))
         self.give_up = float(task.robot.get("give_up_time", 600.0))
         self.steps_limit = round(self.give_up * self.config.control_rate)
-        self.digest = task_digest(task.trial.trial_id, task.robot, task.world)
+        self.digest = task.digest
         self.resumed_from = 0
         if resume is not None:
             state = restore(resume, task.trial.trial_id, self.digest)
