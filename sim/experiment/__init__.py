@@ -3,13 +3,16 @@
 - ``spec``: experiment files (TOML) naming the grid; presets in ``sim/presets/``.
 - ``trial``: one paired trial in the simulated world.
 - ``metrics``: improvement, confidence intervals, global consistency, density.
+- ``checkpoint``: a trial's whole state between two iterations, to resume inside it.
 - ``store``: the run's SQLite database, crash-safe and resumable.
-- ``execute``: local processes or a Dask cluster, with progress bars.
+- ``execute``: local processes or a Dask cluster.
+- ``progress``: bars on a terminal, plain lines in a batch log.
 - ``analysis``: from a store to per-trial, per-cell and grouped measures.
 - ``claims``: the paper's claims, each held, not held or inconclusive on a run.
 - ``report``: figures (PNG, SVG) and a Markdown/HTML page.
 - ``results``: the docs' results page, drawn from a run's small stored summary.
 - ``bench``: wall time of one trial, or of a whole preset.
+- ``estimate``: a whole preset's core-hours from a timed, stratified sample.
 
 Run ``python -m sim.experiment run quick``; see ``sim.experiment.__main__``.
 """
