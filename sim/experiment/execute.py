@@ -319,8 +319,8 @@ def run_experiment(
             else:
                 with _signals_held():
                     backend = LocalBackend(workers)
-            display = _Shown(show_progress, console, progress_every)
-            _drive(spec, pending, backend, store, summary, display)
+            shown = _Shown(show_progress, console, progress_every)
+            _drive(spec, pending, backend, store, summary, shown)
         finally:
             if backend is not None:
                 backend.close()
