@@ -6,13 +6,13 @@ after another on one core, and prints the core-hours of the whole preset with a 
 interval and the wall time on N cores (default: this machine's).
 
 The sample. The preset's configurations are its (team size, arena, layout) triples;
-its arms the (strategy, reference) pairs, the control among them. The sample takes one
-cell of every configuration, each time the arm (of those the configuration has) sampled
-least so far with that team size, arena and layout, so that no arm follows another
-factor; then one cell for any arm still missing, and more cells while the effects
-cannot all be told apart; each cell runs with one of the preset's seeds, in turn. So
-every team size, arena, layout, arm and configuration is timed (32 cells for
-``paper``, 3 for ``quick``).
+its arms the (strategy, reference, robot variant if any) of its cells, the control
+among them. The sample takes one cell of every configuration, each time the arm (of
+those the configuration has) sampled least so far with that team size, arena and
+layout, so that no arm follows another factor; then one cell for any arm still
+missing, and more cells while the effects cannot all be told apart; each cell runs
+with one of the preset's seeds, in turn. So every team size, arena, layout, arm and
+configuration is timed (33 cells for ``paper``, 3 for ``quick``).
 
 The model. A trial costs the set-up of its world and team, then its iterations; an
 iteration costs the CPU time of simulating every robot while it is in the arena (it
@@ -66,9 +66,11 @@ __all__ = ["Estimate", "Sample", "estimate", "fit", "main", "sample_cells", "tim
 _BOOTSTRAP = 2000
 
 
-def _arm(cell: Cell) -> tuple[str, str]:
-    """What a cell runs, apart from where and with how many: strategy and reference."""
-    return (cell.strategy, cell.reference)
+def _arm(cell: Cell) -> tuple[str, ...]:
+    """What a cell runs, apart from where and with how many: strategy, reference and
+    robot variant (if any)."""
+    return (cell.strategy, cell.reference, cell.variant) if cell.variant else (
+        cell.strategy, cell.reference)  # fmt: skip
 
 
 def _factors(cell: Cell) -> tuple[object, ...]:
@@ -86,7 +88,7 @@ def sample_cells(spec: ExperimentSpec) -> list[TrialKey]:
     for cell in cells:
         by_configuration.setdefault(cell.configuration, []).append(cell)
     picked: list[Cell] = []
-    pairs: Counter[tuple[int, object, tuple[str, str]]] = Counter()
+    pairs: Counter[tuple[int, object, tuple[str, ...]]] = Counter()
 
     def take(cell: Cell) -> None:
         picked.append(cell)
@@ -139,7 +141,7 @@ def time_sample(
 ) -> Sample:
     """Run the first ``iterations`` iterations of one trial, timing each."""
     started = time.perf_counter()
-    task = TrialTask(key, spec.iterations, dict(spec.robot), dict(spec.world))
+    task = TrialTask(key, spec.iterations, spec.robot_for(key.cell), dict(spec.world))
     c0 = time.process_time()
     run = TrialRun(task)
     setup = time.process_time() - c0

@@ -108,7 +108,7 @@ def test_a_worker_killed_in_a_trial_costs_at_most_one_iteration(tmp_path: Path) 
     # later one: the kill cost at most the iteration it interrupted
     assert summary.resumed.get(key.trial_id, 0) >= killed["at"] >= 2
     with ResultStore(tmp_path / "whole.sqlite", spec) as whole:
-        task = TrialTask(key, spec.iterations, dict(spec.robot), dict(spec.world))
+        task = TrialTask(key, spec.iterations, spec.robot_for(key.cell), dict(spec.world))
         whole.write_trial(run_trial(task))
     with ResultStore(out / "results.sqlite") as a, ResultStore(tmp_path / "whole.sqlite") as b:
         assert list(a.iter_dump()) == list(b.iter_dump())

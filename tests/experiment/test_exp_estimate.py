@@ -29,10 +29,11 @@ def test_the_paper_sample_covers_every_level_and_configuration() -> None:
     assert min(counts) >= 2
 
 
-def test_an_arm_of_a_single_configuration_is_sampled_too() -> None:
+def test_every_arm_of_a_single_configuration_is_sampled_variants_too() -> None:
     cells = [k.cell for k in sample_cells(load_spec("quick"))]
-    assert sorted((c.strategy, c.reference) for c in cells) == [
-        ("label_at_meeting", "indexical"), ("label_at_meeting", "symbolic"), ("none", "indexical")
+    assert sorted((c.strategy, c.reference, c.variant) for c in cells) == [
+        ("label_at_meeting", "indexical", ""), ("label_at_meeting", "indexical", "tell1.5"),
+        ("label_at_meeting", "symbolic", ""), ("none", "indexical", ""),
     ]  # fmt: skip
 
 

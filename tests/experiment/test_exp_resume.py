@@ -83,7 +83,8 @@ def test_a_stored_checkpoint_is_resumed_and_a_refused_one_restarts_the_trial(
     good_id, stale_id, junk_id = trials[0].trial_id, trials[1].trial_id, trials[2].trial_id
     made = {}
     for trial_id in (good_id, stale_id, junk_id):
-        run = TrialRun(TrialTask(keys[trial_id], spec.iterations, dict(spec.robot),
+        key = keys[trial_id]
+        run = TrialRun(TrialTask(key, spec.iterations, spec.robot_for(key.cell),
                                  dict(spec.world)))  # fmt: skip
         run.run_iteration()
         made[trial_id] = run.checkpoint()
@@ -112,7 +113,7 @@ def test_the_store_keeps_only_the_latest_checkpoint_and_none_of_a_stored_trial(
 ) -> None:
     spec = load_spec(write_tiny(tmp_path, iterations=3))
     key = spec.trials()[0]
-    task = TrialTask(key, 3, dict(spec.robot), dict(spec.world))
+    task = TrialTask(key, 3, spec.robot_for(key.cell), dict(spec.world))
     saved = []
     result = run_trial(task, on_checkpoint=saved.append)
     with ResultStore(tmp_path / "run" / "results.sqlite", spec) as store:
@@ -198,7 +199,7 @@ def test_kill_9_in_the_middle_of_a_trial_resumes_from_its_last_iteration(
     assert all(n >= 2 for n in resumed.resumed.values())
     with ResultStore(tmp_path / "whole" / "results.sqlite", spec) as whole:
         for key in spec.trials():  # uninterrupted, in this process
-            whole.write_trial(run_trial(TrialTask(key, spec.iterations, dict(spec.robot),
+            whole.write_trial(run_trial(TrialTask(key, spec.iterations, spec.robot_for(key.cell),
                                                   dict(spec.world))))  # fmt: skip
     with ResultStore(db) as a, ResultStore(tmp_path / "whole" / "results.sqlite") as b:
         dump = list(a.iter_dump())
