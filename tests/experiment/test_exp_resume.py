@@ -213,3 +213,48 @@ def test_task_digest_ignores_the_number_of_iterations_only() -> None:
     assert a == task_digest("t", {"give_up_time": 20.0}, {})
     assert a != task_digest("t", {"give_up_time": 30.0}, {})
     assert a != task_digest("t", {"give_up_time": 20.0}, {"control_rate": 5.0})
+
+
+def _cpu_ticks(pid: int) -> int:
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return -1
+    return int(fields[11]) + int(fields[12])  # utime + stime
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+def test_a_local_worker_killed_in_a_trial_is_replaced_and_the_trial_resumes(
+    tmp_path: Path,
+) -> None:
+    import threading
+
+    spec = load_spec(write_tiny(tmp_path, iterations=6, seeds=1))
+    out = tmp_path / "run"
+    killed: dict[str, int] = {}
+
+    def kill_the_worker() -> None:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline:
+            held = _checkpointed(out / "results.sqlite")
+            if any(n >= 2 for n in held.values()):
+                # the busy one of this process's helpers (the other is the idle manager)
+                worker = max(_children(os.getpid()), key=_cpu_ticks)
+                killed["at"] = max(held.values())
+                os.kill(worker, signal.SIGKILL)
+                return
+            time.sleep(0.05)
+
+    killer = threading.Thread(target=kill_the_worker)
+    killer.start()
+    summary = run_experiment(spec, out, workers=1, show_progress=False)
+    killer.join()
+    assert killed, "no checkpoint before the deadline"
+    assert summary.complete and not summary.failed
+    assert summary.resumed and min(summary.resumed.values()) >= killed["at"] >= 2
+    with ResultStore(tmp_path / "whole.sqlite", spec) as whole:
+        for key in spec.trials():
+            task = TrialTask(key, spec.iterations, spec.robot_for(key.cell), dict(spec.world))
+            whole.write_trial(run_trial(task))
+    with ResultStore(out / "results.sqlite") as a, ResultStore(tmp_path / "whole.sqlite") as b:
+        assert list(a.iter_dump()) == list(b.iter_dump())
