@@ -137,16 +137,17 @@ def main(argv: list[str] | None = None) -> int:
     estimate = sub.add_parser("estimate", help="estimate a preset's core-hours from a sample",
                               add_help=False)  # fmt: skip
     estimate.add_argument("rest", nargs=argparse.REMAINDER)
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["estimate"]:  # its own parser, --help included
+        from .estimate import main as estimate_main
+
+        return estimate_main(argv[1:])
     args = parser.parse_args(argv)
 
     if args.command == "bench":
         from .bench import main as bench_main
 
         return bench_main(args.rest)
-    if args.command == "estimate":
-        from .estimate import main as estimate_main
-
-        return estimate_main(args.rest)
     if args.command == "report":
         return _report(args.run_dir, args.out)
     if args.command == "results":

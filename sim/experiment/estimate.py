@@ -33,8 +33,10 @@ cost of an iteration. The interval is a bootstrap: the sampled iterations of eac
 are resampled, the fits redone and the total recomputed, 2000 times.
 
 What it does not see: the first K iterations stand for all of a trial's iterations
-(later ones may be shorter, once groundings guide the robots, or dearer, with larger
-maps), and CPU time on a busy machine is somewhat inflated by the other processes
+(later ones may be shorter, once maps and groundings carry over, or dearer, with larger
+maps; in one 16-robot trial in the 11 x 11 m office, iterations 4 to 12 took 0.43 times
+the wall time of the first 3 on average, so the estimate can be high by up to about
+twice where that holds), and CPU time on a busy machine is somewhat inflated by the other processes
 sharing its caches (the machine's load is printed beside the estimate). Times are CPU
 seconds of this process, which other processes' load inflates far less than wall time.
 
@@ -338,6 +340,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"wall time on {cores} core(s): {_hours(result.wall_hours(spec, cores))} h "
           f"(the longest trial: {_hours(longest)} h)")  # fmt: skip
     _print_breakdown(spec, result)
+    print(f"  (the first {k} iteration(s) of a trial stand for all of its iterations; later "
+          "ones can be shorter, once maps and groundings carry over: see "
+          "python -m sim.experiment.estimate's docstring)")  # fmt: skip
     return 0
 
 

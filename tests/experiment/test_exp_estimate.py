@@ -105,3 +105,12 @@ def test_bad_estimate_arguments_are_usage_errors(argv: list[str]) -> None:
     with pytest.raises(SystemExit) as info:
         main(argv)
     assert info.value.code == 2
+
+
+def test_the_runner_command_hands_estimate_its_arguments(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from sim.experiment.__main__ import main as runner_main
+
+    assert runner_main(["estimate", "no_such_preset"]) == 2
+    assert "no preset named 'no_such_preset'" in capsys.readouterr().err
