@@ -208,7 +208,8 @@ class LocalBackend:
 
     def close(self) -> None:
         # stop running trials too (after Ctrl-C): their results would be lost anyway
-        processes = list(getattr(self._pool, "_processes", {}).values())
+        # a broken pool has already dropped its table of processes (None)
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())
         self._pool.shutdown(wait=False, cancel_futures=True)
         for process in processes:
             with contextlib.suppress(Exception):
