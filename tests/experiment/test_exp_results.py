@@ -98,3 +98,20 @@ def test_command_line(run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "results page:" in capsys.readouterr().out
     assert main(["results", "--summary", str(out / "summary.json"), "--out", str(out)]) == 0
     assert main(["results", "--summary", str(tmp_path / "none.json")]) == 2
+
+
+def test_the_claims_preset_tests_every_claim(tmp_path: Path) -> None:
+    """Every claim of the table gets a verdict from the claims preset's cells (none is
+    "not tested"), here on hand-made results for each of its trials."""
+    from sim.experiment import load_spec
+
+    spec = load_spec("claims")
+    assert len(spec.seeds) >= 3
+    with ResultStore(tmp_path / "results.sqlite", spec) as store:
+        for trial in spec.trials():
+            c = trial.cell
+            time = 100.0 if c.is_control else 80.0 - c.team_size + trial.seed % 2
+            store.write_trial(hand_made_result(c.key, trial.seed, time, 2))
+        verdicts = [verdict for _, verdict, _ in claims(analyse(store))]
+    assert len(verdicts) == len(CLAIM_IDS)
+    assert "not tested" not in verdicts
