@@ -284,6 +284,18 @@ def _maps(data: Analysis, store: ResultStore, out: Path) -> str | None:
 
 Block = tuple[str, Any]
 
+CAPTIONS = {
+    "improvement": "Improvement over control by strategy and team size (cf. Fig 14.6)",
+    "consistency": "Global grounding consistency (cf. Fig 14.7)",
+    "density": "Grounding density (cf. Fig 14.8)",
+    "split_symbolic": "Split layout, symbolic reference (cf. Fig 14.9)",
+    "split_indexical": "Split layout, indexical reference (cf. Fig 14.10)",
+    "learning_curves": "Learning curves",
+    "maps": "Objective view and two robots' own maps (cf. Fig 14.2)",
+}
+"""The caption of each figure, by its key without the arena size (report and results
+page alike)."""
+
 
 def _page(data: Analysis, figures: dict[str, str]) -> list[Block]:
     meta = data.meta
@@ -372,19 +384,10 @@ def _page(data: Analysis, figures: dict[str, str]) -> list[Block]:
         learn_rows.append([cell.key] + [f"{v:.2f}" for v in shares.values()])
     blocks.append(("table", (["cell", "found itself", "told and reached", "told, gave up",
                               "gave up untold"], learn_rows)))  # fmt: skip
-    captions = {
-        "improvement": "Improvement over control by strategy and team size (cf. Fig 14.6)",
-        "consistency": "Global grounding consistency (cf. Fig 14.7)",
-        "density": "Grounding density (cf. Fig 14.8)",
-        "split_symbolic": "Split layout, symbolic reference (cf. Fig 14.9)",
-        "split_indexical": "Split layout, indexical reference (cf. Fig 14.10)",
-        "learning_curves": "Learning curves",
-        "maps": "Objective view and two robots' own maps (cf. Fig 14.2)",
-    }
     blocks.append(("h2", "Figures"))
     for key, file in figures.items():
         base = key.rsplit("_", 1)[0] if key[-1].isdigit() else key
-        blocks.append(("h3", captions.get(base, key) + (f", {key.rsplit('_', 1)[1]} m arena"
+        blocks.append(("h3", CAPTIONS.get(base, key) + (f", {key.rsplit('_', 1)[1]} m arena"
                                                         if key[-1].isdigit() else "")))
         blocks.append(("img", file))
     return blocks

@@ -34,7 +34,7 @@ from typing import Any
 
 from .analysis import Analysis, analyse, analysis_from_summary, summary_document
 from .claims import CLAIM_IDS, claims, fmt_interval
-from .report import paper_figures, variant_rows
+from .report import CAPTIONS, paper_figures, variant_rows
 from .store import ResultStore
 
 __all__ = ["DOCS_RESULTS", "ResultsError", "provenance", "write_results", "write_summary"]
@@ -45,15 +45,6 @@ DOCS_RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results"
 SUMMARY = "summary.json"
 REASONS = "reasons.toml"
 PAGE = "index.md"
-
-_CAPTIONS = {
-    "improvement": "Improvement over the control arm by strategy and team size (cf. Fig 14.6)",
-    "consistency": "Global grounding consistency (cf. Fig 14.7)",
-    "density": "Grounding density, distinct grounded places (cf. Fig 14.8)",
-    "split_symbolic": "Split layout, symbolic reference (cf. Fig 14.9)",
-    "split_indexical": "Split layout, indexical reference (cf. Fig 14.10)",
-    "learning_curves": "Learning curves: mean time to goal over the iterations of a trial",
-}
 
 
 class ResultsError(ValueError):
@@ -211,7 +202,7 @@ def page_text(
     lines += ["", "## Figures", ""]
     for key, file in figures.items():
         base, _, size = key.rpartition("_") if key[-1].isdigit() else (key, "", "")
-        caption = _CAPTIONS.get(base, key) + (f", {size} x {size} m" if size else "")
+        caption = CAPTIONS.get(base, key) + (f", {size} x {size} m" if size else "")
         svg = file.replace(".png", ".svg")
         lines += [f"### {caption}", "", f"![{caption}]({svg})", ""]
     return "\n".join(lines).rstrip() + "\n"

@@ -197,13 +197,7 @@ class ExperimentSpec:
 
     def robot_for(self, cell: Cell) -> dict[str, Any]:
         """The robot overrides of a cell: ``robot``, with its variant's over them."""
-        robot = _plain(self.robot)
-        for key, value in _plain(self.variants.get(cell.variant, {})).items():
-            if key == "protocol":
-                robot["protocol"] = {**robot.get("protocol", {}), **value}
-            else:
-                robot[key] = value
-        return dict(robot)
+        return with_variant(_plain(self.robot), _plain(self.variants.get(cell.variant, {})))
 
     def trials(self) -> list[TrialKey]:
         """Every trial of the run, controls first, in a deterministic order."""
@@ -341,15 +335,10 @@ def _variants(value: Any, robot: Mapping[str, Any]) -> dict[str, dict[str, Any]]
                 f"shares with its base cell; a variant may set only {list(VARIANT_KEYS)} "
                 f"(put other changes in [robot] of an experiment of their own)"
             )
-        merged = dict(robot)
-        for key, item in overrides.items():
-            if key == "protocol":
-                merged["protocol"] = {**_table(robot.get("protocol", {}), "robot.protocol"),
-                                      **_table(item, f"{where}.protocol")}  # fmt: skip
-            else:
-                merged[key] = item
+        if "protocol" in overrides:
+            _table(overrides["protocol"], f"{where}.protocol")
         try:
-            RobotConfig.from_mapping(merged)
+            RobotConfig.from_mapping(with_variant(robot, overrides))
         except RobotConfigError as exc:
             raise SpecError(f"{where}: {exc}") from None
         out[name] = overrides
@@ -357,6 +346,18 @@ def _variants(value: Any, robot: Mapping[str, Any]) -> dict[str, dict[str, Any]]
 
 
 _VARIANT_NAME = re.compile(r"[A-Za-z0-9._-]{1,32}")
+
+
+def with_variant(robot: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """The robot overrides ``robot`` with a variant's ``overrides`` over them; the
+    ``protocol`` table is merged key by key rather than replaced."""
+    merged = dict(robot)
+    for key, value in overrides.items():
+        if key == "protocol":
+            merged["protocol"] = {**dict(robot.get("protocol", {})), **dict(value)}
+        else:
+            merged[key] = value
+    return merged
 
 
 def _variant_key(key: str) -> bool:
