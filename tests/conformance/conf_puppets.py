@@ -139,11 +139,16 @@ def make_quitter(agent_id: int, rng: np.random.Generator, params: dict[str, Any]
 
 
 class Sleeper(Puppet):
-    """A puppet that sleeps for a minute in its second step (an agent stuck in a loop)."""
+    """A puppet that sleeps for a minute in its second step (an agent stuck in a loop).
+    `woke` counts the sleeps that ran to their end: a harness that waited for one to
+    return, instead of giving up at its timeout, would leave it above 0."""
+
+    woke = 0
 
     def step(self, obs: dict[str, Any]) -> Any:
         if self.observations:
             time.sleep(60)
+            Sleeper.woke += 1
         return super().step(obs)
 
 

@@ -145,11 +145,14 @@ def test_a_factory_module_failing_on_import_exits_3_with_reports(
     assert main(["smoke", "--factory", factory]) == 3
 
 
-def test_the_timeout_bounds_an_in_process_agent_too() -> None:
-    t0 = time.monotonic()
+def test_the_timeout_bounds_an_in_process_agent_too(capsys: pytest.CaptureFixture[str]) -> None:
+    from conf_puppets import Sleeper
+
     args = ["--cases", "KB-*", "--examples", "3", "--timeout", "0.3", *FAST]
     assert main(["run", "--factory", "conf_puppets:make_sleeper", *args]) == 3
-    assert time.monotonic() - t0 < 10  # each sleeper sleeps for a minute
+    # the run gave up on the sleeping step at its timeout: no sleep had ended
+    assert Sleeper.woke == 0
+    assert "agent hung" in capsys.readouterr().out  # the summary names why
 
 
 def test_sigterm_stops_the_run_and_every_agent_it_started(tmp_path: Path) -> None:

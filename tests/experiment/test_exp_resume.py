@@ -220,33 +220,37 @@ def test_task_digest_ignores_the_number_of_iterations_only() -> None:
     assert a != task_digest("t", {"give_up_time": 20.0}, {"control_rate": 5.0})
 
 
-def _cpu_ticks(pid: int) -> int:
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except OSError:
-        return -1
-    return int(fields[11]) + int(fields[12])  # utime + stime
-
-
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
 def test_a_local_worker_killed_in_a_trial_is_replaced_and_the_trial_resumes(
-    tmp_path: Path,
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import threading
+
+    from groundsim.experiment import execute
 
     spec = load_spec(write_tiny(tmp_path, iterations=6, seeds=1))
     out = tmp_path / "run"
     killed: dict[str, int] = {}
+    backends: list[execute.LocalBackend] = []
+
+    class Recorded(execute.LocalBackend):
+        def __init__(self, workers: int | None = None) -> None:
+            super().__init__(workers)
+            backends.append(self)
+
+    monkeypatch.setattr(execute, "LocalBackend", Recorded)
 
     def kill_the_worker() -> None:
         deadline = time.monotonic() + 90
         while time.monotonic() < deadline:
             held = _checkpointed(out / "results.sqlite")
-            if any(n >= 2 for n in held.values()):
-                # the busy one of this process's helpers (the other is the idle manager)
-                worker = max(_children(os.getpid()), key=_cpu_ticks)
+            if backends and any(n >= 2 for n in held.values()):
+                # the pool's own worker: the process that runs the trial, never the
+                # manager or a process left over by another test
+                workers = list(backends[0]._pool._processes or {})
+                assert len(workers) == 1, workers
                 killed["at"] = max(held.values())
-                os.kill(worker, signal.SIGKILL)
+                os.kill(workers[0], signal.SIGKILL)
                 return
             time.sleep(0.05)
 
