@@ -62,6 +62,7 @@ class TrialSummary:
     per_iteration: dict[str, float]
     curve: list[float]
     wall_seconds: float
+    cpu_seconds: float | None = None  # None: not measured (stored by an older runner)
     improvement: float = math.nan
     curve_improvement: list[float] = field(default_factory=list)
 
@@ -186,6 +187,7 @@ def analyse(store: ResultStore) -> Analysis:
             per_iteration=dict(totals),
             curve=[mean_time(by_iter[i]) for i in sorted(by_iter)],
             wall_seconds=t["wall_seconds"],
+            cpu_seconds=t.get("cpu_seconds"),
         )
     return assemble(store.meta(), trials)
 
@@ -230,6 +232,10 @@ _DERIVED = ("improvement", "curve_improvement")
 document leaves them out."""
 
 
+_OPTIONAL = ("cpu_seconds",)
+"""TrialSummary fields that documents written before they existed lack."""
+
+
 def summary_document(data: Analysis) -> dict[str, Any]:
     """The per-trial summaries of an Analysis and its run's meta, as plain JSON data:
     all that the claims, the tables and the figures other than the maps need."""
@@ -246,10 +252,10 @@ def analysis_from_summary(document: dict[str, Any]) -> Analysis:
     names = {f.name for f in fields(TrialSummary)} - set(_DERIVED)
     trials = {}
     for row in document["trials"]:
-        missing = sorted(names - set(row))
+        missing = sorted(names - set(row) - set(_OPTIONAL))
         if missing:
             raise ValueError(f"summary trial {row.get('trial_id')!r} lacks {missing}")
-        values = {k: row[k] for k in names}
+        values = {k: row[k] for k in names if k in row}
         values["cell"] = Cell.from_key(row["cell"])
         trials[row["trial_id"]] = TrialSummary(**values)
     return assemble(dict(document["meta"]), trials)

@@ -129,7 +129,8 @@ def work(task: TrialTask, queue: Any = None, variable: str | None = None) -> dic
         put(event)
 
     result = drive_trial(run, lambda tid, done: put(("progress", tid, done)), saved)
-    result["wall_seconds"] = run.wall_seconds()  # a measurement, not logic
+    result["wall_seconds"] = run.wall_seconds()  # measurements, not logic
+    result["cpu_seconds"] = run.cpu_seconds()
     return result
 
 

@@ -36,6 +36,20 @@ __all__ = [
 ]
 
 
+def _cost(data: Analysis) -> str:
+    """What the stored trials cost: wall time, and CPU time where it was measured."""
+    trials = list(data.trials.values())
+    wall = sum(t.wall_seconds for t in trials)
+    cpu = [t.cpu_seconds for t in trials if t.cpu_seconds is not None]
+    text = f"Wall time of the stored trials: {wall:.0f} core-seconds"
+    if not cpu:
+        return text + " (their CPU time was not measured)."
+    text += f"; CPU time: {sum(cpu):.0f} core-seconds"
+    if len(cpu) < len(trials):
+        text += f" (measured on {len(cpu)} of the {len(trials)} trials)"
+    return text + "."
+
+
 def write_report(run_dir: str | Path, out_dir: str | Path | None = None) -> Path:
     """Write every figure and the report page of the run in ``run_dir`` into
     ``out_dir`` (default ``run_dir/report``); returns the path of ``report.md``."""
@@ -111,8 +125,7 @@ def _page(data: Analysis, figures: dict[str, str]) -> list[Block]:
               f"{len(grid.get('seeds', []))} seeds), {grid.get('iterations')} iterations each; "
               f"robot overrides {json.dumps(grid.get('robot', {}))}; world overrides "
               f"{json.dumps(grid.get('world', {}))}; grid hash {meta.get('grid_hash', '')}. "
-              "Wall time of the stored trials: "
-              f"{sum(t.wall_seconds for t in data.trials.values()):.0f} core-seconds."),
+              f"{_cost(data)}"),
         ("p", "Improvement = 100 x (control mean time to goal - treated mean) / control "
               "mean, a robot that gave up counting the give-up time, paired by seed (the "
               "control arm runs the same start poses and goals). Intervals are 95 % "

@@ -56,7 +56,9 @@ from .spec import Cell, ExperimentSpec
 
 __all__ = ["SCHEMA_VERSION", "GridMismatchError", "ResultStore", "StoreBusyError", "StoreError"]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""2 added ``trials.cpu_seconds``; a version-1 database is read as it is and upgraded in
+place when a run continues in it (``_upgrade``)."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -65,7 +67,7 @@ CREATE TABLE IF NOT EXISTS trials (
     reference TEXT NOT NULL, team_size INTEGER NOT NULL, arena INTEGER NOT NULL,
     layout TEXT NOT NULL, seed INTEGER NOT NULL, iterations INTEGER NOT NULL,
     dropped_messages INTEGER NOT NULL, invalid_actions INTEGER NOT NULL,
-    wall_seconds REAL NOT NULL);
+    wall_seconds REAL NOT NULL, cpu_seconds REAL);
 CREATE TABLE IF NOT EXISTS robot_iterations (
     trial_id TEXT NOT NULL, iteration INTEGER NOT NULL, robot INTEGER NOT NULL,
     time REAL NOT NULL, found INTEGER NOT NULL, learnt TEXT NOT NULL, told_at REAL,
@@ -139,11 +141,14 @@ class ResultStore:
             except ValueError:
                 raise StoreError(f"{self.path}: not a usable results database: schema "
                                  f"version {meta['schema_version']!r}") from None  # fmt: skip
-            if version != SCHEMA_VERSION:
+            if version not in (1, SCHEMA_VERSION):
                 raise StoreError(
-                    f"{self.path}: schema version {version}, expected {SCHEMA_VERSION}"
+                    f"{self.path}: schema version {version}, expected {SCHEMA_VERSION} "
+                    "(or 1); it was made by a newer version of this runner"
                 )
             if spec is not None:
+                if version == 1:
+                    self._upgrade()
                 self._bind(spec, meta)
             elif "grid" not in meta:
                 raise StoreError(f"{self.path}: this database holds no run")
@@ -247,6 +252,14 @@ class ResultStore:
                              f"({'; '.join(problems[:3])})")  # fmt: skip
         return names
 
+    def _upgrade(self) -> None:
+        """Version 1 to 2, in one transaction: the trials table gains ``cpu_seconds``,
+        NULL for the trials stored before (their CPU time was never measured)."""
+        with self.transaction() as db:
+            db.execute("ALTER TABLE trials ADD COLUMN cpu_seconds REAL")
+            db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'",
+                       (str(SCHEMA_VERSION),))  # fmt: skip
+
     def _bind(self, spec: ExperimentSpec, meta: dict[str, str]) -> None:
         grid = spec.grid_document()
         if "grid" in meta:
@@ -320,12 +333,13 @@ class ResultStore:
         with self.transaction() as db:
             db.execute("DELETE FROM checkpoints WHERE trial_id = ?", (trial_id,))
             db.execute(
-                "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (
                     trial_id, result["cell"], cell.strategy, cell.reference, cell.team_size,
                     cell.arena, cell.layout, int(result["seed"]), len(result["iterations"]),
                     int(result["dropped_messages"]), int(result["invalid_actions"]),
                     float(result.get("wall_seconds", 0.0)),
+                    _optional_float(result.get("cpu_seconds")),
                 ),
             )  # fmt: skip
             db.executemany(
@@ -463,7 +477,9 @@ class ResultStore:
             names = [d[0] for d in cur.description]
             return [dict(zip(names, row, strict=True)) for row in cur]
 
-    def iter_dump(self, skip_columns: tuple[str, ...] = ("wall_seconds",)) -> Iterator[str]:
+    def iter_dump(
+        self, skip_columns: tuple[str, ...] = ("wall_seconds", "cpu_seconds")
+    ) -> Iterator[str]:
         """Every stored result as text lines in a fixed order (to compare two runs)."""
         for table in ("trials", "robot_iterations", "iterations", "groundings", "maps"):
             for row in sorted(self.rows(table), key=lambda r: json.dumps(_key(r))):
@@ -471,6 +487,10 @@ class ResultStore:
                     {k: _text(v) for k, v in row.items() if k not in skip_columns},
                     sort_keys=True,
                 )
+
+
+def _optional_float(value: Any) -> float | None:
+    return None if value is None else float(value)
 
 
 def _take_lock(path: Path) -> IO[str]:

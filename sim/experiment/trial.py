@@ -229,6 +229,10 @@ class TrialRun:
     """
 
     def __init__(self, task: TrialTask, resume: Checkpoint | None = None) -> None:
+        # both clocks include the set-up; CPU time is this thread's, not the process's,
+        # since a Dask worker runs trials in threads
+        self._started = time.perf_counter()
+        self._cpu_started = time.thread_time()
         self.task = task
         cell: Cell = task.trial.cell
         self.config = world_config(task.world)
@@ -245,8 +249,9 @@ class TrialRun:
             self.robot_rows: list[dict[str, Any]] = state["robot_rows"]
             self.iteration_rows: list[dict[str, Any]] = state["iteration_rows"]
             self.wall_before: float = state["wall_seconds"]
+            # None: the checkpoint predates CPU accounting, so the trial's total is unknown
+            self.cpu_before: float | None = state.get("cpu_seconds")
             self.recordings: dict[int, bytes] = state.get("recordings", {})
-            self._started = time.perf_counter()
             self.resumed_from = len(self.iteration_rows)
             return
         seed = task.trial.seed
@@ -264,7 +269,7 @@ class TrialRun:
         self.iteration_rows = []
         self.recordings = {}
         self.wall_before = 0.0
-        self._started = time.perf_counter()
+        self.cpu_before = 0.0
 
     @property
     def done(self) -> int:
@@ -299,6 +304,14 @@ class TrialRun:
         included (a measurement, never part of a result)."""
         return self.wall_before + time.perf_counter() - self._started
 
+    def cpu_seconds(self) -> float | None:
+        """CPU time of the thread that ran the trial, its set-up and earlier sessions
+        included (a measurement, never part of a result); None when an earlier session
+        did not count it."""
+        if self.cpu_before is None:
+            return None
+        return self.cpu_before + time.thread_time() - self._cpu_started
+
     def checkpoint(self) -> Checkpoint:
         """The trial's state now, between two iterations."""
         state = {
@@ -307,6 +320,7 @@ class TrialRun:
             "robot_rows": self.robot_rows,
             "iteration_rows": self.iteration_rows,
             "wall_seconds": self.wall_seconds(),
+            "cpu_seconds": self.cpu_seconds(),
         }
         if self.task.record is not None:
             state["recordings"] = self.recordings
