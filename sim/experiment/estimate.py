@@ -3,7 +3,10 @@
 ``python -m groundsim.experiment estimate PRESET [--iterations K] [--cores N]`` runs the
 first K iterations (default 3) of a sample of the preset's trials in this process, one
 after another on one core, and prints the core-hours of the whole preset with a 95 %
-interval and the wall time on N cores (default: this machine's).
+interval and the wall time on N cores (default: this machine's). ``--save-samples FILE``
+keeps the timed sample and ``--load-samples FILE`` reuses it (``sample_file``);
+``--against RUN_DIR`` sets the estimate beside the CPU time of the trials of a real run
+(``estimate_check``).
 
 The sample. The preset's configurations are its (team size, arena, layout) triples;
 its arms the (strategy, reference, robot variant if any) of its cells, the control
@@ -238,13 +241,22 @@ def _least_squares(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
 
 @dataclass(frozen=True)
 class Estimate:
-    """Core-hours of a whole preset, its 95 % interval, and the modelled trial costs."""
+    """Core-hours of a whole preset, its 95 % interval, and the modelled trial costs;
+    ``resampled`` are the bootstrap's fits, for intervals on other sets of trials."""
 
     core_hours: float
     low: float
     high: float
     trial_seconds: dict[str, float]
     fit: Fit
+    resampled: tuple[Fit, ...] = ()
+
+    def predict(self, trials: Sequence[tuple[Cell, int]]) -> tuple[float, float, float]:
+        """CPU seconds of ``trials`` (cell, iterations) by the model, with the 95 %
+        interval of the bootstrap."""
+        totals = [sum(f.trial_cost(c, n) for c, n in trials) for f in self.resampled]
+        low, high = np.percentile(totals, [2.5, 97.5]) if totals else (math.nan, math.nan)
+        return sum(self.fit.trial_cost(c, n) for c, n in trials), float(low), float(high)
 
     def wall_hours(self, spec: ExperimentSpec, cores: int) -> float:
         """Hours on ``cores`` cores, by the runner's schedule (largest teams first)."""
@@ -279,14 +291,14 @@ def estimate(spec: ExperimentSpec, samples: Sequence[Sample], seed: int = 0) -> 
 
     model = fit(samples, levels)
     rng = np.random.default_rng(seed)
-    totals = []
+    resampled = []
     for _ in range(_BOOTSTRAP):
         pick = [rng.integers(0, len(s.cpu), size=len(s.cpu)).tolist() for s in samples]
-        totals.append(total(fit(samples, levels, pick)))
-    low, high = np.percentile(totals, [2.5, 97.5])
+        resampled.append(fit(samples, levels, pick))
+    low, high = np.percentile([total(f) for f in resampled], [2.5, 97.5])
     trial_seconds = {t.trial_id: model.trial_cost(t.cell, spec.iterations) for t in spec.trials()}
     return Estimate(total(model) / 3600.0, float(low) / 3600.0, float(high) / 3600.0,
-                    trial_seconds, model)  # fmt: skip
+                    trial_seconds, model, tuple(resampled))  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -300,6 +312,13 @@ def main(argv: list[str] | None = None) -> int:
                         help="iterations timed per sampled trial (default 3)")  # fmt: skip
     parser.add_argument("--cores", type=int, default=None,
                         help="cores for the wall time (default: this machine's)")  # fmt: skip
+    parser.add_argument("--save-samples", metavar="FILE", default=None,
+                        help="write the timed sample to FILE (JSON), to reuse it")  # fmt: skip
+    parser.add_argument("--load-samples", metavar="FILE", default=None,
+                        help="use the sample saved in FILE instead of timing one")  # fmt: skip
+    parser.add_argument("--against", metavar="RUN_DIR", default=None,
+                        help="set the estimate beside the CPU time of the trials stored in "
+                             "RUN_DIR (e.g. a run of the paper_slice preset)")  # fmt: skip
     args = parser.parse_args(argv)
     if args.iterations < 1:
         parser.error(f"--iterations must be at least 1, got {args.iterations}")
@@ -318,17 +337,27 @@ def main(argv: list[str] | None = None) -> int:
     def say(text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
-    say(f"sampling {len(keys)} of the {n_trials} trials of {spec.name}, {k} iteration(s) "
-        "each, on one core:")  # fmt: skip
-    started = time.perf_counter()
-    samples = []
-    for index, key in enumerate(keys, 1):
-        say(f"[{index}/{len(keys)}] {key.trial_id}")
-        samples.append(time_sample(spec, key, k, say))
-        say(f"    {sum(samples[-1].cpu) + samples[-1].setup:.1f} s CPU; "
-            f"{time.perf_counter() - started:.0f} s elapsed")  # fmt: skip
+    from .sample_file import SampleFileError, load_samples, save_samples
+
+    if args.load_samples is not None:
+        try:
+            samples = load_samples(args.load_samples, spec, k, keys)
+        except SampleFileError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        say(f"using the sample saved in {args.load_samples}")
+    else:
+        samples = _time_all(spec, keys, k, say)
+        if args.save_samples is not None:
+            try:
+                save_samples(args.save_samples, spec, k, samples)
+            except OSError as exc:
+                print(f"error: cannot write {args.save_samples}: {exc.strerror}",
+                      file=sys.stderr)  # fmt: skip
+                return 2
+            say(f"the sample is saved in {args.save_samples}")
     result = estimate(spec, samples)
-    took = time.perf_counter() - started
+    took = sum(s.wall for s in samples)
     cpu = sum(sum(s.cpu) + s.setup for s in samples)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     longest = max(result.trial_seconds.values()) / 3600.0
@@ -345,7 +374,33 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  (the first {k} iteration(s) of a trial stand for all of its iterations; later "
           "ones can be shorter, once maps and groundings carry over: see "
           "python -m groundsim.experiment.estimate's docstring)")  # fmt: skip
+    if args.against is not None:
+        from .checkpoint import code_fingerprint
+        from .estimate_check import compare_with_run, format_comparison
+        from .store import StoreError
+
+        try:
+            comparison = compare_with_run(spec, result, args.against, code_fingerprint())
+        except (StoreError, ValueError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        print("\n".join(format_comparison(comparison)))
     return 0
+
+
+def _time_all(spec: ExperimentSpec, keys: Sequence[TrialKey], k: int,
+              say: Callable[[str], None]) -> list[Sample]:  # fmt: skip
+    """Time every sampled trial, one after another, saying how far it has got."""
+    say(f"sampling {len(keys)} of the {len(spec.trials())} trials of {spec.name}, {k} "
+        "iteration(s) each, on one core:")  # fmt: skip
+    started = time.perf_counter()
+    samples = []
+    for index, key in enumerate(keys, 1):
+        say(f"[{index}/{len(keys)}] {key.trial_id}")
+        samples.append(time_sample(spec, key, k, say))
+        say(f"    {sum(samples[-1].cpu) + samples[-1].setup:.1f} s CPU; "
+            f"{time.perf_counter() - started:.0f} s elapsed")  # fmt: skip
+    return samples
 
 
 def _print_breakdown(spec: ExperimentSpec, result: Estimate) -> None:

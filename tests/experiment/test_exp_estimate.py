@@ -114,3 +114,77 @@ def test_the_runner_command_hands_estimate_its_arguments(
 
     assert runner_main(["estimate", "no_such_preset"]) == 2
     assert "no preset named 'no_such_preset'" in capsys.readouterr().err
+
+
+def test_a_saved_sample_gives_the_same_estimate_and_is_checked_against_a_run(
+    tmp_path: Path, finished_run: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = str(write_tiny(tmp_path))  # the finished run's grid
+    saved = tmp_path / "samples.json"
+    assert main([spec, "--iterations", "1", "--save-samples", str(saved)]) == 0
+    first = capsys.readouterr()
+    assert f"the sample is saved in {saved}" in first.err
+    argv = [spec, "--iterations", "1", "--load-samples", str(saved), "--against", str(finished_run)]
+    assert main(argv) == 0
+    again = capsys.readouterr()
+    assert "[1/2]" not in again.err  # nothing was timed
+    estimate_line = [ln for ln in first.out.splitlines() if ln.startswith("estimate: ")]
+    assert estimate_line and estimate_line[0] in again.out.splitlines()
+    lines = again.out.splitlines()
+    assert f"against the run in {finished_run}: 4 stored trial(s) with their CPU time" in lines
+    assert sum("(2 iterations): predicted " in ln and "measured/predicted" in ln
+               for ln in lines) == 4  # fmt: skip
+    assert any(ln.startswith("  total: predicted ") for ln in lines)
+
+
+def test_a_sample_file_of_another_setting_or_damaged_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = str(write_tiny(tmp_path))
+    saved = tmp_path / "samples.json"
+    assert main([spec, "--iterations", "1", "--save-samples", str(saved)]) == 0
+    capsys.readouterr()
+    assert main([spec, "--iterations", "2", "--load-samples", str(saved)]) == 2
+    assert "timed for another setting: iterations 1 (here 2)" in capsys.readouterr().err
+    saved.write_text(saved.read_text()[:200])
+    assert main([spec, "--iterations", "1", "--load-samples", str(saved)]) == 2
+    assert "not a samples file (not JSON" in capsys.readouterr().err
+    assert main([spec, "--iterations", "1", "--load-samples", str(tmp_path / "none.json")]) == 2
+    assert "cannot read the samples file" in capsys.readouterr().err
+
+
+def test_the_comparison_finds_a_run_that_cost_what_the_model_says(tmp_path: Path) -> None:
+    from exp_testkit import hand_made_result
+
+    from groundsim.experiment import ResultStore
+    from groundsim.experiment.estimate_check import compare_with_run
+
+    text = write_tiny(tmp_path).read_text().replace("team_sizes = [2]", "team_sizes = [2, 4]")
+    (tmp_path / "grid.toml").write_text(text)
+    spec = load_spec(tmp_path / "grid.toml")
+    samples = []
+    for key in sample_cells(spec):
+        c = key.cell
+        stay, rate = _true_cost(c.team_size, c.arena, c.layout, c.strategy)
+        robot_seconds = (stay * c.team_size,) * 3
+        samples.append(Sample(key, 0.5 * c.team_size, tuple(r * rate for r in robot_seconds),
+                              robot_seconds, wall=1.0))  # fmt: skip
+    result = estimate(spec, samples)
+    run = tmp_path / "run"
+    measured = 0.0
+    with ResultStore(run / "results.sqlite", spec) as store:
+        for key in spec.trials()[:3]:
+            c = key.cell
+            stay, rate = _true_cost(c.team_size, c.arena, c.layout, c.strategy)
+            trial = hand_made_result(c.key, key.seed, 1.0, 1)
+            trial["cpu_seconds"] = 0.5 * c.team_size + c.team_size * stay * rate  # 1 iteration
+            measured += trial["cpu_seconds"]
+            store.write_trial(trial)
+        no_cpu = hand_made_result(spec.trials()[3].cell.key, spec.trials()[3].seed, 1.0, 1)
+        store.write_trial(no_cpu)
+    comparison = compare_with_run(spec, result, run, "other sources")
+    assert len(comparison.trials) == 3 and comparison.measured == pytest.approx(measured)
+    assert comparison.ratio == pytest.approx(1.0)
+    assert comparison.low == pytest.approx(comparison.predicted)  # nothing to resample
+    assert comparison.skipped == {spec.trials()[3].trial_id: "its CPU time was not recorded"}
+    assert comparison.same_sources is None  # hand-written: no session noted its sources
