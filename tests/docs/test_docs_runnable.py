@@ -130,7 +130,7 @@ def test_runnable_block(block: Block, tmp_path: Path) -> None:
         env=env,
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=240,  # a guard against a hang, not a speed test: CI machines are often busy
         check=False,
     )
     assert result.returncode == 0, (
