@@ -57,13 +57,15 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from groundsim.collector import quiet_collector
 from groundspec.version import add_version_option, command_name
 
+from .decline import Decline
 from .spec import Cell, ExperimentSpec, SpecError, TrialKey, load_spec
 from .trial import TrialRun, TrialTask
 
@@ -189,8 +191,11 @@ class Fit:
         rate = math.exp(float(x @ self.rate)) * self.rate_smear
         return cell.team_size * stay * rate
 
-    def trial_cost(self, cell: Cell, iterations: int) -> float:
-        return self.setup_per_robot * cell.team_size + iterations * self.iteration_cost(cell)
+    def trial_cost(self, cell: Cell, iterations: int, decline: float = 1.0) -> float:
+        """Modelled CPU seconds of a trial; ``decline`` is what a mean iteration costs
+        relative to the first ones (``decline.Decline.mean_factor``)."""
+        return (self.setup_per_robot * cell.team_size
+                + iterations * self.iteration_cost(cell) * decline)  # fmt: skip
 
 
 def _levels(cells: Sequence[Cell]) -> tuple[tuple[object, ...], ...]:
@@ -250,13 +255,18 @@ class Estimate:
     trial_seconds: dict[str, float]
     fit: Fit
     resampled: tuple[Fit, ...] = ()
+    decline: Decline = field(default_factory=lambda: Decline(1))
 
-    def predict(self, trials: Sequence[tuple[Cell, int]]) -> tuple[float, float, float]:
-        """CPU seconds of ``trials`` (cell, iterations) by the model, with the 95 %
-        interval of the bootstrap."""
-        totals = [sum(f.trial_cost(c, n) for c, n in trials) for f in self.resampled]
+    def predict(self, trials: Sequence[tuple[Cell, int, float]]) -> tuple[float, float, float]:
+        """CPU seconds of ``trials`` (cell, iterations, decline factor) by the model,
+        with the 95 % interval of the bootstrap."""
+
+        def total(f: Fit) -> float:
+            return sum(f.trial_cost(c, n, x) for c, n, x in trials)
+
+        totals = [total(f) for f in self.resampled]
         low, high = np.percentile(totals, [2.5, 97.5]) if totals else (math.nan, math.nan)
-        return sum(self.fit.trial_cost(c, n) for c, n in trials), float(low), float(high)
+        return total(self.fit), float(low), float(high)
 
     def wall_hours(self, spec: ExperimentSpec, cores: int) -> float:
         """Hours on ``cores`` cores, by the runner's schedule (largest teams first)."""
@@ -267,8 +277,14 @@ class Estimate:
         return max(free) / 3600.0
 
 
-def estimate(spec: ExperimentSpec, samples: Sequence[Sample], seed: int = 0) -> Estimate:
-    """The whole preset's cost from ``samples`` (see the module docstring)."""
+def estimate(
+    spec: ExperimentSpec, samples: Sequence[Sample], seed: int = 0,
+    decline: Decline | None = None,
+) -> Estimate:  # fmt: skip
+    """The whole preset's cost from ``samples`` (see the module docstring), with the
+    iterations after the timed ones priced by ``decline`` (none: as the timed ones)."""
+    decline = decline if decline is not None else Decline(1)
+    factor = decline.mean_factor(spec.iterations)
     cells = sorted(set(spec.cells))
     levels = _levels(cells)
     sampled = _levels([s.key.cell for s in samples])
@@ -287,7 +303,7 @@ def estimate(spec: ExperimentSpec, samples: Sequence[Sample], seed: int = 0) -> 
     per_cell = len(spec.seeds)
 
     def total(model: Fit) -> float:
-        return per_cell * sum(model.trial_cost(c, spec.iterations) for c in cells)
+        return per_cell * sum(model.trial_cost(c, spec.iterations, factor) for c in cells)
 
     model = fit(samples, levels)
     rng = np.random.default_rng(seed)
@@ -296,9 +312,10 @@ def estimate(spec: ExperimentSpec, samples: Sequence[Sample], seed: int = 0) -> 
         pick = [rng.integers(0, len(s.cpu), size=len(s.cpu)).tolist() for s in samples]
         resampled.append(fit(samples, levels, pick))
     low, high = np.percentile([total(f) for f in resampled], [2.5, 97.5])
-    trial_seconds = {t.trial_id: model.trial_cost(t.cell, spec.iterations) for t in spec.trials()}
+    trial_seconds = {t.trial_id: model.trial_cost(t.cell, spec.iterations, factor)
+                     for t in spec.trials()}  # fmt: skip
     return Estimate(total(model) / 3600.0, float(low) / 3600.0, float(high) / 3600.0,
-                    trial_seconds, model, tuple(resampled))  # fmt: skip
+                    trial_seconds, model, tuple(resampled), decline)  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -316,6 +333,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="write the timed sample to FILE (JSON), to reuse it")  # fmt: skip
     parser.add_argument("--load-samples", metavar="FILE", default=None,
                         help="use the sample saved in FILE instead of timing one")  # fmt: skip
+    parser.add_argument("--calibrate", metavar="RUN_DIR", action="append", default=[],
+                        help="price the iterations after the timed ones by how iterations "
+                             "got shorter in the trials of RUN_DIR (repeatable)")  # fmt: skip
     parser.add_argument("--against", metavar="RUN_DIR", default=None,
                         help="set the estimate beside the CPU time of the trials stored in "
                              "RUN_DIR (e.g. a run of the paper_slice preset)")  # fmt: skip
@@ -337,7 +357,25 @@ def main(argv: list[str] | None = None) -> int:
     def say(text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
+    # imported here: they import this module
     from .sample_file import SampleFileError, load_samples, save_samples
+    from .store import ResultStore, StoreError
+
+    try:  # before the sample is timed: a bad directory should not cost its minutes
+        decline = Decline.from_runs(args.calibrate, k)
+    except StoreError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.calibrate and not decline.trials:
+        print(f"error: no trial of {', '.join(args.calibrate)} has more than {k} iterations "
+              "to calibrate with", file=sys.stderr)  # fmt: skip
+        return 2
+    if args.against is not None:
+        try:
+            ResultStore(Path(args.against) / "results.sqlite").close()
+        except StoreError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
 
     if args.load_samples is not None:
         try:
@@ -356,7 +394,7 @@ def main(argv: list[str] | None = None) -> int:
                       file=sys.stderr)  # fmt: skip
                 return 2
             say(f"the sample is saved in {args.save_samples}")
-    result = estimate(spec, samples)
+    result = estimate(spec, samples, decline=decline)
     took = sum(s.wall for s in samples)
     cpu = sum(sum(s.cpu) + s.setup for s in samples)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
@@ -371,13 +409,21 @@ def main(argv: list[str] | None = None) -> int:
     print(f"wall time on {cores} core(s): {_hours(result.wall_hours(spec, cores))} h "
           f"(the longest trial: {_hours(longest)} h)")  # fmt: skip
     _print_breakdown(spec, result)
-    print(f"  (the first {k} iteration(s) of a trial stand for all of its iterations; later "
-          "ones can be shorter, once maps and groundings carry over: see "
-          "python -m groundsim.experiment.estimate's docstring)")  # fmt: skip
+    if decline.trials:
+        low, high = decline.spread(spec.iterations)
+        print(f"  (iterations after the first {k} priced by their decline in {decline.trials} "
+              f"calibration trial(s) of up to {decline.longest} iterations: a mean iteration "
+              f"of a {spec.iterations}-iteration trial costs "
+              f"{decline.mean_factor(spec.iterations):.2f} of one of the first {k}; single "
+              f"trials {low:.2f} to {high:.2f})")  # fmt: skip
+    else:
+        print(f"  (the first {k} iteration(s) of a trial stand for all of its iterations; "
+              "later ones are shorter, once maps and groundings carry over: --calibrate "
+              "RUN_DIR prices them; see python -m groundsim.experiment.estimate's "
+              "docstring)")  # fmt: skip
     if args.against is not None:
         from .checkpoint import code_fingerprint
         from .estimate_check import compare_with_run, format_comparison
-        from .store import StoreError
 
         try:
             comparison = compare_with_run(spec, result, args.against, code_fingerprint())

@@ -6,6 +6,9 @@ that recorded their CPU time (``trials.cpu_seconds``), predicts each one's CPU t
 the estimate's fit with the number of iterations it ran, and prints predicted against
 measured, trial by trial and in total, with the bootstrap interval of the predicted
 total. The ``paper_slice`` preset is made for this: four whole trials of ``paper``.
+When the estimate is calibrated (``--calibrate``, module ``decline``) on the same run,
+each trial is priced by the decline of the other calibration trials, so that no trial
+checks a curve it helped to make.
 
 What agreement means here: the measured total within the interval, or within a
 stated factor of the prediction. The interval covers only the noise of the timed
@@ -70,7 +73,7 @@ def compare_with_run(
     codes = {v for k, v in meta.items() if k.startswith("code:")}
     same = None if not codes else codes == {sources}
     compared: list[TrialCost] = []
-    cells: list[tuple[Cell, int]] = []
+    cells: list[tuple[Cell, int, float]] = []
     skipped: dict[str, str] = {}
     for row in rows:
         cell = Cell.from_key(row["cell"])
@@ -81,9 +84,11 @@ def compare_with_run(
             skipped[row["trial_id"]] = "its CPU time was not recorded"
         else:
             n = int(row["iterations"])
-            compared.append(TrialCost(row["trial_id"], n, result.fit.trial_cost(cell, n),
+            # a trial is never priced by a decline it helped to measure
+            factor = result.decline.without(run_dir, row["trial_id"]).mean_factor(n)
+            compared.append(TrialCost(row["trial_id"], n, result.fit.trial_cost(cell, n, factor),
                                       float(row["cpu_seconds"])))  # fmt: skip
-            cells.append((cell, n))
+            cells.append((cell, n, factor))
     if not compared:
         why = "; ".join(f"{t}: {w}" for t, w in sorted(skipped.items())) or "no trials stored"
         raise ValueError(f"{run_dir}: no stored trial can be compared with the estimate ({why})")

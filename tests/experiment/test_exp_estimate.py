@@ -188,3 +188,56 @@ def test_the_comparison_finds_a_run_that_cost_what_the_model_says(tmp_path: Path
     assert comparison.low == pytest.approx(comparison.predicted)  # nothing to resample
     assert comparison.skipped == {spec.trials()[3].trial_id: "its CPU time was not recorded"}
     assert comparison.same_sources is None  # hand-written: no session noted its sources
+
+
+def _store_with_stays(run: Path, spec_path: Path, stays: dict[int, list[float]]) -> None:
+    """A run whose one trial's robots stayed ``stays[i]`` seconds in iteration i."""
+    from exp_testkit import hand_made_result
+
+    from groundsim.experiment import ResultStore
+
+    spec = load_spec(spec_path)
+    key = spec.trials()[1]
+    trial = hand_made_result(key.cell.key, key.seed, 1.0, 1)
+    trial["iterations"] = [dict(trial["iterations"][0], iteration=i) for i in stays]
+    trial["robots"] = [dict(trial["robots"][0], iteration=i, robot=r + 1, time=t)
+                       for i, ts in stays.items() for r, t in enumerate(ts)]  # fmt: skip
+    with ResultStore(run / "results.sqlite", spec) as store:
+        store.write_trial(trial)
+
+
+def test_the_decline_prices_later_iterations_by_a_calibration_run(tmp_path: Path) -> None:
+    from groundsim.experiment.decline import Decline
+
+    spec_path = write_tiny(tmp_path, iterations=30)
+    # robots stay 100 s in the first 3 iterations, then 50 s
+    stays = {i: [100.0, 100.0] if i < 3 else [40.0, 60.0] for i in range(20)}
+    _store_with_stays(tmp_path / "run", spec_path, stays)
+    decline = Decline.from_runs([tmp_path / "run"], 3)
+    assert decline.trials == 1 and decline.longest == 20
+    curve = decline.curve(30)
+    assert curve[:3] == pytest.approx([1.0] * 3) and curve[3:] == pytest.approx([0.5] * 27)
+    assert decline.mean_factor(30) == pytest.approx((3 + 27 * 0.5) / 30)
+    assert decline.without(tmp_path / "run", load_spec(spec_path).trials()[1].trial_id).trials == 0
+    assert Decline(3).mean_factor(30) == 1.0  # uncalibrated: as the timed iterations
+
+    spec = load_spec(spec_path)
+    samples = [Sample(key, 1.0, (2.0, 2.0, 2.0), (200.0, 200.0, 200.0), 1.0)
+               for key in sample_cells(spec)]  # fmt: skip
+    plain = estimate(spec, samples)
+    priced = estimate(spec, samples, decline=decline)
+    setup = 4 * 1.0 / 2 * 2  # 4 trials, set-up 0.5 s per robot, 2 robots
+    assert (priced.core_hours * 3600 - setup) == pytest.approx(
+        (plain.core_hours * 3600 - setup) * decline.mean_factor(30))
+
+
+def test_calibrate_needs_a_run_with_more_iterations_than_the_timed_ones(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec_path = write_tiny(tmp_path)
+    _store_with_stays(tmp_path / "run", spec_path, {0: [5.0, 5.0]})
+    argv = [str(spec_path), "--iterations", "1", "--calibrate", str(tmp_path / "run")]
+    assert main(argv) == 2
+    assert "has more than 1 iterations to calibrate with" in capsys.readouterr().err
+    assert main([str(spec_path), "--calibrate", str(tmp_path / "nothing")]) == 2
+    assert "no results database here" in capsys.readouterr().err
