@@ -379,13 +379,14 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.load_samples is not None:
         try:
-            samples = load_samples(args.load_samples, spec, k, keys)
+            samples, load = load_samples(args.load_samples, spec, k, keys)
         except SampleFileError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
         say(f"using the sample saved in {args.load_samples}")
     else:
         samples = _time_all(spec, keys, k, say)
+        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
         if args.save_samples is not None:
             try:
                 save_samples(args.save_samples, spec, k, samples)
@@ -397,13 +398,13 @@ def main(argv: list[str] | None = None) -> int:
     result = estimate(spec, samples, decline=decline)
     took = sum(s.wall for s in samples)
     cpu = sum(sum(s.cpu) + s.setup for s in samples)
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     longest = max(result.trial_seconds.values()) / 3600.0
     print(f"{spec.name}: {n_trials} trials of {spec.iterations} iterations "
           f"({len(spec.cells)} cells x {len(spec.seeds)} seeds)")  # fmt: skip
+    loaded = "unknown" if load is None else f"{load:.1f}"
     print(f"sample: {len(keys)} trials x {k} iteration(s) (every team size, arena, layout "
-          f"and arm), {cpu:.0f} s CPU in {took:.0f} s wall; load average {load:.1f} on "
-          f"{os.cpu_count()} cores")  # fmt: skip
+          f"and arm), {cpu:.0f} s CPU in {took:.0f} s wall; load average {loaded} on "
+          f"{os.cpu_count()} cores when timed")  # fmt: skip
     print(f"estimate: {_hours(result.core_hours)} core-hours (95 % interval "
           f"{_hours(result.low)} to {_hours(result.high)})")  # fmt: skip
     print(f"wall time on {cores} core(s): {_hours(result.wall_hours(spec, cores))} h "

@@ -40,6 +40,7 @@ def save_samples(path: str | Path, spec: ExperimentSpec, iterations: int,
         "iterations": iterations,
         "sources": code_fingerprint(),
         "machine_cores": os.cpu_count(),
+        "load_average": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
         "samples": [_row(s) for s in samples],
     }
     path = Path(path)
@@ -49,9 +50,10 @@ def save_samples(path: str | Path, spec: ExperimentSpec, iterations: int,
 
 
 def load_samples(path: str | Path, spec: ExperimentSpec, iterations: int,
-                 keys: list[TrialKey]) -> list[Sample]:  # fmt: skip
+                 keys: list[TrialKey]) -> tuple[list[Sample], float | None]:  # fmt: skip
     """The samples saved in ``path``, checked against the preset, the iterations asked
-    for and the sample ``keys`` it would time; SampleFileError says what differs."""
+    for and the sample ``keys`` it would time, and the machine's load average when they
+    were saved (None if unknown); SampleFileError says what differs."""
     path = Path(path)
     try:
         document = json.loads(path.read_text())
@@ -74,7 +76,8 @@ def load_samples(path: str | Path, spec: ExperimentSpec, iterations: int,
         raise SampleFileError(f"{path}: a damaged sample entry ({exc!r})") from None
     if [s.key for s in samples] != keys:
         raise SampleFileError(f"{path}: its sampled trials are not this preset's sample")
-    return samples
+    load = document.get("load_average")
+    return samples, float(load) if isinstance(load, int | float) else None
 
 
 def _row(s: Sample) -> dict[str, Any]:
