@@ -91,6 +91,17 @@ _ALL = [
     ),
     Case("GR-3.symbolic", "a symbolic goal reference decodes to the goal's place", True),
     Case("CV-1.converge", "fault-free demonstrations reach full consistency within the bound"),
+    # The openings (groundconformance.openings). LM-1 and LX-1 are SHOULD clauses: an
+    # agent that never opens on its own (autonomous false, or refused) leaves the cases
+    # of its own openings not applicable; every opening it makes is judged.
+    Case("LM-1.range", "an agent invites on its own only a peer within meeting_range", True),
+    Case("LM-1.place", "no meeting opened where the agent already holds a grounding", True),
+    Case("LM-1.demo", "no meeting opened with a peer that LX-1 says to show a grounding", True),
+    Case("LX-1.range", "an agent offers on its own only to a peer within demo_range", True),
+    Case("LX-1.radius", "only a grounding within demo_grounding_radius is offered and shown"),
+    Case("LX-1.nearest", "the grounding shown is the nearest such (higher count, smaller label)"),
+    Case("AG-14.nearest", "an agent opens with the nearest peer that qualifies (smaller id)", True),
+    Case("GR-4.pair", "a symbolic reference names the pair GR-4 chooses", True),
 ]
 
 CASES: dict[str, Case] = {c.id: c for c in _ALL}

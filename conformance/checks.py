@@ -19,7 +19,9 @@ each under its case ID (`groundconformance.cases`):
   demonstrator's section after every verdict it applies (`groundconformance.table`);
 - agreement after fault-free meetings (LM-6) and demonstrations (CR-10), in world
   coordinates; the meeting place and count (LM-6);
-- goal references (GR-2, GR-3) against the goal marker the sender perceived.
+- goal references (GR-2, GR-3, GR-4) against the goal marker the sender perceived;
+- the openings: triggers, peer and demonstrated grounding (LM-1, LX-1, AG-14), by
+  `groundconformance.openings`.
 
 A conversation is **fault-free** when none of its messages was dropped, duplicated,
 delayed or reordered and neither party was moved, hidden, crashed, hooked into or
@@ -42,6 +44,7 @@ from groundconformance.errors import AdapterError, AgentSchemaInvalid
 from groundconformance.harness import HarnessWorld, WorldGrounding
 from groundconformance.machines import INVITATIONS, load_machines
 from groundconformance.monitor import VERDICTS, AgentMonitor, Conv, StepView, classify_item
+from groundconformance.openings import OpeningChecks
 from groundconformance.table import demonstrator_outcome, kb_from_listing, observer_outcome
 
 __all__ = ["CASE_OF_TABLE_CASE", "Checker", "Violation"]
@@ -121,6 +124,7 @@ class Checker:
         self._proposal_mid: dict[tuple[int, str, int], tuple[float, float]] = {}
         self._idle: dict[int, int] = {}
         self.idle_listing = idle_listing
+        self.openings = OpeningChecks(self)
         for a in world.agent_ids:
             self.refresh(a)
 
@@ -210,6 +214,7 @@ class Checker:
         self.world.restart(agent)
         self.disturb(agent)
         self.monitors[agent].restart()
+        self.openings.restarted(agent)
         self.last_seen.pop(agent, None)
         self.refresh(agent)
 
@@ -281,7 +286,10 @@ class Checker:
     def initiate(self, agent: int, protocol: str, peer: int) -> bool:
         if not self.world.alive(agent):
             return False
-        return self.world.initiate(agent, protocol, peer)
+        accepted = self.world.initiate(agent, protocol, peer)
+        if accepted:
+            self.openings.requested(agent, protocol, peer)
+        return accepted
 
     def inject(self, agent: int, item: Any) -> None:
         """Put a bad item into an agent's inbox, remembering it was injected."""
@@ -317,6 +325,7 @@ class Checker:
         monitor = self.monitors[a]
         convs_before = {h.conv.conv_id: h.conv for h in monitor.hyps if h.conv is not None}
         certain = monitor.certain_conv()
+        hyps_before = list(monitor.hyps)
         try:
             action = world.step(a)
         except AdapterError as exc:
@@ -398,6 +407,7 @@ class Checker:
         self._check_demonstration(a, view, convs_before, before_kb, after_kb)
         self._check_meeting(a, view, convs_before, after_kb)
         self._check_goals(a, obs, sent, before_kb, after_kb)
+        self.openings.step(a, obs, sent, pre, hyps_before)
 
     # -- the individual checks ----------------------------------------------------------
 
@@ -716,6 +726,10 @@ class Checker:
                 )
                 out.append(("GR-3.symbolic", text))
                 continue
+            self.exercise("GR-4.pair")
+            pair = _gr4_problem(kb, int(ref["p1"]), int(ref["p2"]), g, self.params)
+            if pair:
+                out.append(("GR-4.pair", f"A{a}'s symbolic reference {ref}: {pair}"))
             ux, uy = p2[0] - p1[0], p2[1] - p1[1]
             norm = math.hypot(ux, uy)
             ang = 2.0 * math.pi * float(ref["a"])
@@ -730,6 +744,59 @@ class Checker:
                 )
                 out.append(("GR-3.symbolic", text))
         return out
+
+
+# distances this close count as equal: an agent's may differ from the checker's in the
+# last bits, and the tie rules then accept either choice
+_TIE = 1e-9
+
+
+def _gr4_problem(
+    kb: Mapping[int, tuple[float, float, int]],
+    p1: int,
+    p2: int,
+    goal: tuple[float, float],
+    params: Mapping[str, float],
+) -> str:
+    """What is wrong with the pair (p1, p2) by GR-4 ("" when nothing): L2 the grounding
+    nearest the goal (ties: the smaller label), L1 of those at least
+    symbolic_min_separation from L2 the highest refcount (ties: the farther from L2,
+    then the smaller label)."""
+    sep = float(params["symbolic_min_separation"])
+    near = min(_dist(kb[lab][:2], goal) for lab in kb)
+    l2_ok = {lab for lab in kb if _dist(kb[lab][:2], goal) <= near + _TIE}
+    l2_ok = {min(l2_ok), min(kb, key=lambda lab: (_dist(kb[lab][:2], goal), lab))}
+    if p2 not in l2_ok:
+        return (
+            f"p2 must be the grounding nearest the goal, {sorted(l2_ok)} "
+            f"({near:.2f} m), not {p2} ({_dist(kb[p2][:2], goal):.2f} m)"
+        )
+    at = kb[p2][:2]
+    rivals = [
+        (lab, kb[lab][2], _dist(kb[lab][:2], at))
+        for lab in kb
+        if lab != p2 and _dist(kb[lab][:2], at) >= sep - _TIE
+    ]
+    if not rivals:
+        return ""  # the pair's separation is GR-3's and the decoding's concern
+    top = max(c for _, c, _ in rivals)
+    best = [(lab, d) for lab, c, d in rivals if c == top]
+    far = max(d for _, d in best)
+    ok = {min(lab for lab, d in best if d >= far - _TIE)}
+    ok.add(min(best, key=lambda e: (-e[1], e[0]))[0])
+    if p1 in ok:
+        return ""
+    mine = next(((c, d) for lab, c, d in rivals if lab == p1), None)
+    where = (
+        "less than symbolic_min_separation from p2"
+        if mine is None
+        else f"refcount {mine[0]}, {mine[1]:.2f} m from p2"
+    )
+    return (
+        f"p1 must be {sorted(ok)} (of the groundings at least {sep:g} m from p2, the "
+        f"highest refcount {top}, then the farther, then the smaller label), not {p1} "
+        f"({where})"
+    )
 
 
 def _same_kb(a: Mapping[int, Any], b: Mapping[int, Any]) -> bool:

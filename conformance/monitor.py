@@ -500,7 +500,7 @@ class AgentMonitor:
                 deaths.append(
                     _Death(
                         depth,
-                        "AG-10.machine",
+                        "LX-1.radius",
                         f"it offered a demonstration ({_msg_text(m)}) holding no grounding "
                         f"within {self.params['demo_grounding_radius']} m (LX-1)",
                         1,

@@ -49,6 +49,7 @@ from hypothesis.reporting import with_reporter
 from hypothesis.stateful import run_state_machine_as_test
 
 from groundconformance.adapters import AgentFactory, AgentHandle, HandleFactory, in_process
+from groundconformance.bounds import BOUNDS_CASES, bounds_test
 from groundconformance.budget import (
     DEFAULT_BUDGET,
     DEFAULT_SHRINK_EXAMPLES,
@@ -59,7 +60,12 @@ from groundconformance.budget import (
 )
 from groundconformance.cases import CASES, select_cases
 from groundconformance.checks import Violation
-from groundconformance.defaults import DEFAULT_CONVERGENCE_EXAMPLES, DEFAULT_EXAMPLES, DEFAULT_STEPS
+from groundconformance.defaults import (
+    DEFAULT_BOUNDS_EXAMPLES,
+    DEFAULT_CONVERGENCE_EXAMPLES,
+    DEFAULT_EXAMPLES,
+    DEFAULT_STEPS,
+)
 from groundconformance.errors import AdapterError
 from groundconformance.exit_codes import (
     EXIT_ADAPTER_ERROR,
@@ -396,6 +402,7 @@ def run_scenario(
     shrink: bool,
     convergence_examples: int,
     reproduce: tuple[str, str] | None = None,
+    bounds_examples: int = DEFAULT_BOUNDS_EXAMPLES,
 ) -> None:
     """Run one scenario under hypothesis, seeded; raises what its failing example raised.
 
@@ -413,12 +420,13 @@ def run_scenario(
             chosen = hypothesis_settings(examples, steps, shrink)
             run_state_machine_as_test(machine, settings=chosen)
             return
-        if scenario != "convergence":
+        if scenario == "convergence":
+            body, count = convergence_test(cfg, sink), convergence_examples
+        elif scenario == "bounds":
+            body, count = bounds_test(cfg, sink), bounds_examples
+        else:
             raise ValueError(f"no scenario {scenario!r}")
-        body = convergence_test(cfg, sink)
-        test = settings(hypothesis_settings(convergence_examples, steps, shrink))(
-            given(st.data())(body)
-        )
+        test = settings(hypothesis_settings(count, steps, shrink))(given(st.data())(body))
         if blob is not None:
             test = hypothesis.reproduce_failure(*blob)(test)
         hypothesis_seed(seed)(test)()
@@ -441,6 +449,7 @@ def run_suite(
     examples: int = DEFAULT_EXAMPLES,
     steps: int = DEFAULT_STEPS,
     convergence_examples: int = DEFAULT_CONVERGENCE_EXAMPLES,
+    bounds_examples: int = DEFAULT_BOUNDS_EXAMPLES,
     seed: int = 0,
     max_agents: int = 8,
     agent_params: Mapping[str, Any] | None = None,
@@ -476,7 +485,12 @@ def run_suite(
     agent_stderr: list[str] = []
     handshake: dict[str, str] = {}
     phase = ["searching"]
-    planned = [examples + (convergence_examples if convergence_examples > 0 else 0)]
+    run_bounds = bounds_examples > 0 and any(cid.startswith(BOUNDS_CASES) for cid in selected)
+    planned = [
+        examples
+        + (convergence_examples if convergence_examples > 0 else 0)
+        + (bounds_examples if run_bounds else 0)
+    ]
 
     def seen_agent(handle: AgentHandle) -> None:
         if not handshake:
@@ -564,7 +578,11 @@ def run_suite(
         return new
 
     budget_note: str | None = None
-    scenarios = ["chaos"]
+    # The bounds scenario (groundconformance.bounds: openings, goal references) is the
+    # shortest, so it goes first: a case it fails is muted in the longer ones.
+    scenarios = ["bounds"] if run_bounds else []
+    if examples > 0:
+        scenarios.append("chaos")
     if convergence_examples > 0:
         scenarios.append("convergence")
     for scenario in scenarios:
@@ -572,6 +590,8 @@ def run_suite(
             break
         if scenario == "convergence":
             phase[0] = "convergence (CV-1)"
+        if scenario == "bounds":
+            phase[0] = "bounds (openings, goal references)"
         for attempt in range(_MAX_RERUNS):
             active = set(selected) - set(failures)
             if not active:
@@ -592,6 +612,7 @@ def run_suite(
                             steps,
                             shrink,
                             convergence_examples,
+                            bounds_examples=bounds_examples,
                         )
                     )
             except ViolationFound as exc:
@@ -650,9 +671,7 @@ def run_suite(
         if adapter_error is not None and fail is None and verdict not in ("xpass",):
             verdict = "inconclusive" if verdict != "pass" else verdict
         reason = _reason(verdict, fail, sink.examples, adapter_error, budget_note)
-        results.append(
-            CaseResult(cid, c.title, verdict, n, fail, reason, sink.reached.get(cid, 0))
-        )
+        results.append(CaseResult(cid, c.title, verdict, n, fail, reason, sink.reached.get(cid, 0)))
     return SuiteResult(
         agent=name,
         cases=results,
@@ -664,6 +683,7 @@ def run_suite(
             "examples": examples,
             "steps": steps,
             "convergence_examples": convergence_examples,
+            "bounds_examples": bounds_examples,
             "max_agents": max_agents,
             "shrink": shrink,
             "tolerance": tolerance,

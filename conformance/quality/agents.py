@@ -33,15 +33,22 @@ __all__ = [
     "counts_not_incremented",
     "crossing_never_yields",
     "declines_never",
+    "demo_range_square",
+    "farthest_peer",
     "ignores_cooldown",
+    "ignores_demo_radius",
+    "indexical_by_count",
     "label_reused",
     "meeting_at_own_position",
+    "meeting_range_five",
     "msg_id_restarts",
     "no_flooding_guard",
     "no_follow_timeout",
     "no_meeting_timeout",
     "replies_to_strangers",
+    "shows_highest_count",
     "symbolic_angle_in_degrees",
+    "symbolic_pair_by_goal",
     "ties_to_demonstrator",
     "timers_before_messages",
 ]
@@ -445,5 +452,175 @@ def symbolic_angle_in_degrees(
             return ((a * 2.0 * math.pi) / 360.0) % 1.0, d
 
         return [(references, "encode_symbolic", encode)]
+
+    return _make(agent_id, rng, params, patches, {"reference": "symbolic"})
+
+
+# -- openings (LM-1, LX-1, AG-14) ------------------------------------------------------------
+
+
+def _opening(
+    *, meeting_range: float | None = None, square: bool = False, farthest: bool = False
+) -> Callable[[], list[Patch]]:
+    """Patches replacing the reference's OpeningPolicy.open by a copy of its autonomous
+    triggers with one bug: a meeting range of its own, the demonstration range tested
+    as a square (|dx| and |dy| each within it), or the peers taken farthest first."""
+
+    def patches() -> list[Patch]:
+        from refagent.opening import OpeningPolicy
+        from refagent.protocol.exchanger import choose_demonstrated
+
+        original = OpeningPolicy.open
+
+        def open_(
+            self: Any,
+            core: Any,
+            peers: Mapping[int, tuple[float, float]],
+            now: float,
+            autonomous: bool = True,
+        ) -> str | None:
+            if core.conversation is not None or self.pending is not None or not autonomous:
+                return original(self, core, peers, now, autonomous)
+            x, y = core.position()
+            by_distance = sorted(
+                ((math.hypot(px - x, py - y), pid) for pid, (px, py) in peers.items()),
+                reverse=farthest,
+            )
+            demo_range = core.params.demo_range
+
+            def in_demo_range(pid: int, distance: float) -> bool:
+                if square:
+                    px, py = peers[pid]
+                    return abs(px - x) <= demo_range and abs(py - y) <= demo_range
+                return distance <= demo_range
+
+            if core.may_initiate("location_exchanger"):
+                shown = choose_demonstrated(core)
+                if shown is not None:
+                    for distance, pid in by_distance:
+                        if in_demo_range(pid, distance) and (pid, shown.label) not in self.shared:
+                            core.offer(pid, now)
+                            return "location_exchanger"
+            reach = core.params.meeting_range if meeting_range is None else meeting_range
+            if self.meetings and core.may_initiate("label_at_meeting"):
+                for distance, pid in by_distance:
+                    if distance > reach:
+                        continue
+                    px, py = peers[pid]
+                    if core.store.at((x + px) / 2, (y + py) / 2) is None:
+                        core.invite(pid, now)
+                        return "label_at_meeting"
+            return None
+
+        return [(OpeningPolicy, "open", open_)]
+
+    return patches
+
+
+def meeting_range_five(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """Invites peers to meetings up to 5 m away instead of meeting_range (4 m)."""
+    return _make(agent_id, rng, params, _opening(meeting_range=5.0))
+
+
+def demo_range_square(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """Tests the demonstration range as a square: a peer 5.3 m away on a diagonal is in."""
+    return _make(agent_id, rng, params, _opening(square=True))
+
+
+def farthest_peer(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """Opens with the farthest qualifying peer (on equal distance, the larger id)."""
+    return _make(agent_id, rng, params, _opening(farthest=True))
+
+
+def ignores_demo_radius(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """Offers its nearest grounding however far: demo_grounding_radius is ignored."""
+
+    def patches() -> list[Patch]:
+        from refagent import opening
+        from refagent.protocol import exchanger
+
+        def choose(core: Any) -> Any:
+            x, y = core.position()
+            held = list(core.store)
+            if not held:
+                return None
+            return min(held, key=lambda g: (g.distance_to(x, y), -g.refcount, g.label))
+
+        return [
+            (opening, "choose_demonstrated", choose),
+            (exchanger, "choose_demonstrated", choose),
+        ]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def shows_highest_count(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """Demonstrates the grounding with the highest count within the radius, not the
+    nearest."""
+
+    def patches() -> list[Patch]:
+        from refagent import opening
+        from refagent.protocol import exchanger
+
+        def choose(core: Any) -> Any:
+            x, y = core.position()
+            nearby = core.store.within(x, y, core.params.demo_grounding_radius)
+            if not nearby:
+                return None
+            return min(nearby, key=lambda g: (-g.refcount, g.distance_to(x, y), g.label))
+
+        return [
+            (opening, "choose_demonstrated", choose),
+            (exchanger, "choose_demonstrated", choose),
+        ]
+
+    return _make(agent_id, rng, params, patches)
+
+
+# -- the choice of the grounding a goal reference names (GR-2, GR-4) ----------------------
+
+
+def indexical_by_count(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """An indexical reference names the grounding with the highest count, not the one
+    nearest the goal."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol import references
+
+        def indexical(store: Any, goal: Any) -> Any:
+            held = list(store.snapshot())
+            if not held:
+                return None
+            best = min(held, key=lambda g: (-g.refcount, g.distance_to(*goal), g.label))
+            return references.IndexicalRef(best.label)
+
+        return [(references, "indexical_reference", indexical)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def symbolic_pair_by_goal(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """A symbolic reference takes as p1 the second grounding nearest the goal (at least
+    symbolic_min_separation from p2) instead of GR-4's highest count."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol import references
+
+        def symbolic(store: Any, goal: Any, min_separation: float | None = None) -> Any:
+            sep = store.params.symbolic_min_separation if min_separation is None else min_separation
+            held = sorted(store.snapshot(), key=lambda g: (g.distance_to(*goal), g.label))
+            if len(held) < 2:
+                return None
+            g2 = held[0]
+            rest = [g for g in held[1:] if g.distance_to(g2.x, g2.y) >= sep]
+            if not rest:
+                return None
+            g1 = rest[0]
+            a, d = references.encode_symbolic((g1.x, g1.y), (g2.x, g2.y), goal)
+            return references.SymbolicRef(g1.label, g2.label, a, d)
+
+        return [(references, "symbolic_reference", symbolic)]
 
     return _make(agent_id, rng, params, patches, {"reference": "symbolic"})

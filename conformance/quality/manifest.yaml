@@ -98,3 +98,38 @@ agents:
     breaks: GR-3
     catches: [GR-3.symbolic]
     description: symbolic references carry the angle in radians divided by 360
+  - name: meeting_range_five
+    factory: groundconformance.quality.agents:meeting_range_five
+    breaks: LM-1
+    catches: [LM-1.range]
+    description: a peer is invited to a meeting on the agent's own up to 5 m away, not meeting_range (4 m)
+  - name: demo_range_square
+    factory: groundconformance.quality.agents:demo_range_square
+    breaks: LX-1
+    catches: [LX-1.range]
+    description: the demonstration range is tested as a square, so a peer 5.3 m away on a diagonal is offered a demonstration
+  - name: ignores_demo_radius
+    factory: groundconformance.quality.agents:ignores_demo_radius
+    breaks: LX-1
+    catches: [LX-1.radius]
+    description: the nearest grounding is offered however far, demo_grounding_radius ignored
+  - name: shows_highest_count
+    factory: groundconformance.quality.agents:shows_highest_count
+    breaks: LX-1
+    catches: [LX-1.nearest]
+    description: the grounding demonstrated is the one with the highest count within the radius, not the nearest
+  - name: farthest_peer
+    factory: groundconformance.quality.agents:farthest_peer
+    breaks: AG-14
+    catches: [AG-14.nearest]
+    description: a conversation the agent opens on its own goes to the farthest qualifying peer (ties to the larger id)
+  - name: indexical_by_count
+    factory: groundconformance.quality.agents:indexical_by_count
+    breaks: GR-2
+    catches: [GR-2.indexical]
+    description: an indexical reference names the grounding with the highest count, not the one nearest the goal
+  - name: symbolic_pair_by_goal
+    factory: groundconformance.quality.agents:symbolic_pair_by_goal
+    breaks: GR-4
+    catches: [GR-4.pair]
+    description: a symbolic reference takes as p1 the second grounding nearest the goal, not GR-4's highest count
