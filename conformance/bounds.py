@@ -259,8 +259,21 @@ def _meeting(
         x, y = spots[0]
         d = math.hypot(x, y)
         checker.create_grounding(subject, -x / d * 0.6 * radius, -y / d * 0.6 * radius, refcount=2)
-    for _ in range(pick(range(2, 7))):
+    _run(checker, pick(range(2, 7)))
+
+
+def _run(checker: Checker, ticks: int) -> None:
+    """Up to `ticks` steps of 0.5 s, ending early once two steps in a row found every
+    agent surely idle and nothing in flight (over stdio every step is a round trip)."""
+    quiet = 0
+    for k in range(ticks):
         checker.tick(0.5)
+        idle = not checker.world.in_flight() and all(
+            all(h.conv is None for h in m.hyps) for m in checker.monitors.values()
+        )
+        quiet = quiet + 1 if idle and k >= 1 else 0
+        if quiet >= 2:
+            return
 
 
 def _refuse_offers(checker: Checker, subject: int) -> None:
@@ -309,7 +322,7 @@ def _demo(
         spots = [pick(outside)]
     elif layout == "two inside":  # the nearer and a farther one, mostly the heavier
         spots = [pick([1.0, 1.6]), pick(inside)]
-        counts = list(pick([(2, 3), (2, 4), (3, 2), (3, 3)]))
+        counts = list(pick([(2, 3), (2, 4), (3, 4), (3, 2)]))
     elif layout == "equal":  # exactly as far: the counts, then the labels decide
         spots = [pick([1.0, 1.6, *inside])] * 2
     elif layout == "inside and out":  # the one outside may have the higher count
@@ -334,8 +347,7 @@ def _demo(
     if asked:
         target = pick(others)
         checker.initiate(subject, "location_exchanger", target)
-    for _ in range(pick([16, 22])):
-        checker.tick(0.5)
+    _run(checker, pick([16, 22]))
 
 
 def _goal(pick: _Picker, checker: Checker, subject: int, low: int, high: int) -> None:

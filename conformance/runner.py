@@ -588,10 +588,10 @@ def run_suite(
     for scenario in scenarios:
         if adapter_error is not None or budget_note is not None:
             break
-        if scenario == "convergence":
-            phase[0] = "convergence (CV-1)"
-        if scenario == "bounds":
-            phase[0] = "bounds (openings, goal references)"
+        phase[0] = {
+            "convergence": "convergence (CV-1)",
+            "bounds": "bounds (openings, goal references)",
+        }.get(scenario, "searching")
         for attempt in range(_MAX_RERUNS):
             active = set(selected) - set(failures)
             if not active:

@@ -57,7 +57,9 @@ class ProtocolAgent:
         self.reference = params.get("reference", "indexical")
         if self.reference not in REFERENCES:
             raise AgentConfigError(f"reference must be one of {REFERENCES}, got {self.reference!r}")
-        self.autonomous = bool(params.get("autonomous", True))
+        self.autonomous = params.get("autonomous", True)
+        if not isinstance(self.autonomous, bool):  # PORT-10: a boolean
+            raise AgentConfigError(f"autonomous must be true or false, got {self.autonomous!r}")
         overrides = params.get("protocol", {})
         if not isinstance(overrides, Mapping):
             raise AgentConfigError("protocol must be an object of parameter overrides")

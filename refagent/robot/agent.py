@@ -143,7 +143,7 @@ class RobotAgent:
         # part in no new conversation until the next iteration
         core.willing = self.told_goal is None
         if self.config.makes_groundings and core.willing:
-            self.opening.open(core, self._peers, now)
+            self.opening.open(core, self._peers, now, self.config.autonomous)
         self._report_arrival(now)
         messages = self._absorb_output(now)
         command = self._command(obs.get("sonar"), now)

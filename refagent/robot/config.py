@@ -74,6 +74,9 @@ class RobotConfig:
             it would hear the same echoes again.
         map_min_turn: see `map_min_travel`.
         peer_echo_radius: sonar echoes this close to a perceived robot are not mapped, m.
+        autonomous: True (the default): the robot opens meetings and demonstrations by
+            their triggers (LM-1, LX-1); False: only when the `initiate` hook asks
+            (PORT-10).
     """
 
     strategy: str = "label_at_meeting"
@@ -102,6 +105,7 @@ class RobotConfig:
     map_min_travel: float = 0.05
     map_min_turn: float = 0.1
     peer_echo_radius: float = 0.35
+    autonomous: bool = True
     protocol: ProtocolParams = field(default_factory=ProtocolParams.default)
     grid: GridConfig = field(default_factory=GridConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
@@ -113,6 +117,8 @@ class RobotConfig:
             )
         if self.reference not in REFERENCES:
             raise RobotConfigError(f"reference must be one of {REFERENCES}, got {self.reference!r}")
+        if not isinstance(self.autonomous, bool):
+            raise RobotConfigError(f"autonomous must be true or false, got {self.autonomous!r}")
         for f in fields(self):
             value = getattr(self, f.name)
             if f.type in ("float", "int"):
