@@ -53,6 +53,7 @@ from groundconformance.adapters import AgentHandle, HandleFactory, in_process, l
 from groundconformance.budget import DEFAULT_BUDGET, DEFAULT_SHRINK_EXAMPLES, DEFAULT_SHRINK_SECONDS
 from groundconformance.cases import CASES, clause_anchor, select_cases
 from groundconformance.defaults import (
+    DEFAULT_BOUNDS_EXAMPLES,
     DEFAULT_CONVERGENCE_EXAMPLES,
     DEFAULT_EXAMPLES,
     DEFAULT_STEPS,
@@ -172,6 +173,13 @@ def _suite_options(p: argparse.ArgumentParser) -> None:
         default=DEFAULT_CONVERGENCE_EXAMPLES,
         help="populations of the convergence scenario (CV-1)",
     )
+    p.add_argument(
+        "--bounds-examples",
+        type=int,
+        default=DEFAULT_BOUNDS_EXAMPLES,
+        help="scenes of the bounds scenario (openings and goal references placed on both "
+        "sides of each bound)",
+    )
     p.add_argument("--seed", type=int, default=0, help="hypothesis seed (runs are repeatable)")
     p.add_argument("--max-agents", type=int, default=8, help="largest population (2..8)")
     p.add_argument("--params", default="{}", help="JSON object handed to every agent")
@@ -210,6 +218,7 @@ def _suite_kwargs(args: argparse.Namespace) -> dict[str, object]:
         "examples": args.examples,
         "steps": args.steps,
         "convergence_examples": args.convergence_examples,
+        "bounds_examples": args.bounds_examples,
         "seed": args.seed,
         "max_agents": args.max_agents,
         "agent_params": params,

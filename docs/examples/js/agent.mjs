@@ -775,8 +775,10 @@ export class Agent {
 
   // LX-1: the grounding to demonstrate: of those within demo_grounding_radius of the
   // agent, the nearest (ties: the higher refcount, then the smaller label). For an offer
-  // of its own (`avoidShared`), labels it already shares with that peer are left out
-  // (LX-1's SHOULD NOT); an offer the `initiate` hook asks for takes the nearest anyway.
+  // of its own (`avoidShared`), none when that one is a label it already shares with the
+  // peer (LX-1's SHOULD NOT: the demonstrated grounding is the nearest or none, never
+  // a farther one in its place); an offer the `initiate` hook asks for takes the nearest
+  // anyway.
   chooseDemonstrated(peer, avoidShared = false) {
     const near = [];
     for (const g of this.kb.byLabel.values()) {
@@ -785,10 +787,7 @@ export class Agent {
     }
     near.sort((a, b) => a.d - b.d || b.g.refcount - a.g.refcount || a.g.label - b.g.label);
     if (near.length === 0) return null;
-    if (avoidShared) {
-      const fresh = near.find(({ g }) => !this.shared.has(`${peer}:${g.label}`));
-      return fresh ? fresh.g : null;
-    }
+    if (avoidShared && this.shared.has(`${peer}:${near[0].g.label}`)) return null;
     return near[0].g;
   }
 
