@@ -486,12 +486,12 @@ def _opening(
                 ((math.hypot(px - x, py - y), pid) for pid, (px, py) in peers.items()),
                 reverse=farthest,
             )
-            demo_range = core.params.demo_range
+            demo_range = float(core.params.demo_range)
 
             def in_demo_range(pid: int, distance: float) -> bool:
                 if square:
                     px, py = peers[pid]
-                    return abs(px - x) <= demo_range and abs(py - y) <= demo_range
+                    return bool(abs(px - x) <= demo_range and abs(py - y) <= demo_range)
                 return distance <= demo_range
 
             if core.may_initiate("location_exchanger"):
@@ -585,14 +585,14 @@ def indexical_by_count(agent_id: int, rng: np.random.Generator, params: Mapping[
     nearest the goal."""
 
     def patches() -> list[Patch]:
-        from refagent.protocol import references
+        from refagent.protocol import messages, references
 
         def indexical(store: Any, goal: Any) -> Any:
             held = list(store.snapshot())
             if not held:
                 return None
             best = min(held, key=lambda g: (-g.refcount, g.distance_to(*goal), g.label))
-            return references.IndexicalRef(best.label)
+            return messages.IndexicalRef(best.label)
 
         return [(references, "indexical_reference", indexical)]
 
@@ -606,7 +606,7 @@ def symbolic_pair_by_goal(
     symbolic_min_separation from p2) instead of GR-4's highest count."""
 
     def patches() -> list[Patch]:
-        from refagent.protocol import references
+        from refagent.protocol import messages, references
 
         def symbolic(store: Any, goal: Any, min_separation: float | None = None) -> Any:
             sep = store.params.symbolic_min_separation if min_separation is None else min_separation
@@ -619,7 +619,7 @@ def symbolic_pair_by_goal(
                 return None
             g1 = rest[0]
             a, d = references.encode_symbolic((g1.x, g1.y), (g2.x, g2.y), goal)
-            return references.SymbolicRef(g1.label, g2.label, a, d)
+            return messages.SymbolicRef(g1.label, g2.label, a, d)
 
         return [(references, "symbolic_reference", symbolic)]
 
