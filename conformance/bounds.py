@@ -97,11 +97,13 @@ def _exact_point(d: float, angle: float) -> tuple[float, float]:
     return (d * math.cos(angle), d * math.sin(angle))
 
 
-def probe_autonomy(config: RunConfig) -> tuple[dict[str, Any] | None, str]:
-    """Which `autonomous` values the agent accepts (PORT-10): the parameter object of a
-    peer that opens nothing (`{"autonomous": False}`, or `{}` for an agent that refuses
-    the key) and, as second value, "" when `autonomous: true` is accepted or the
-    agent's refusal otherwise. The first value is None when the agent accepts neither."""
+def probe_autonomy(config: RunConfig) -> tuple[dict[str, Any], str]:
+    """Which `autonomous` values the agent accepts (PORT-10), by starting one agent
+    with each: the parameter object for agents that must open nothing (the run's with
+    `"autonomous": false`, or the run's alone for an agent that refuses the key, which
+    then keeps its own default) and "" when `"autonomous": true` is accepted, else the
+    agent's refusal. Raises nothing: an agent that starts with neither shows that when
+    the scenario starts it again."""
     base = dict(config.agent_params)
     answers: dict[bool, str] = {}
     for mode in (True, False):
@@ -132,7 +134,7 @@ def _agents(
 def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None]:
     """The body of the bounds scenario, for `hypothesis.given(st.data())`."""
 
-    probed: list[tuple[dict[str, Any] | None, str]] = []
+    probed: list[tuple[dict[str, Any], str]] = []
     p = config.protocol
     meeting_range = float(p["meeting_range"])
     demo_range = float(p["demo_range"])
@@ -144,14 +146,9 @@ def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None
         return [bound - 0.3, bound - 0.12, bound + 0.12, bound + 0.3]
 
     def body(data: st.DataObject) -> None:
-        if not probed:
-            try:
-                probed.append(probe_autonomy(config))
-            except AdapterError as exc:  # pragma: no cover - the chaos scenario saw it first
-                raise AdapterAbort(exc, "") from exc
+        if not probed:  # once per run, before the first scene
+            probed.append(probe_autonomy(config))
         quiet, refusal = probed[0]
-        if quiet is None:
-            return  # it starts with neither value: the chaos scenario reports the agent
         autonomous_ok = refusal == "" and quiet.get("autonomous") is False
         # every example plays each kind of episode once, each in a world of its own, so
         # that every kind is tried as often
