@@ -155,10 +155,16 @@ def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None
         kinds = ["meeting", "demo", "goal"] if autonomous_ok else ["demo", "goal"]
         pick = _Picker(data.draw(st.integers(0, 2**31 - 1), label="scene seed"))
         sink.example_starts()
-        for kind in kinds:
-            episode(pick, kind, quiet, autonomous_ok)
+        reached: set[str] = set()  # the cases this example (schedule) applied
+        try:
+            for kind in kinds:
+                episode(pick, kind, quiet, autonomous_ok, reached)
+        finally:
+            sink.reached.update(reached)
 
-    def episode(pick: _Picker, kind: str, quiet: dict[str, Any], autonomous_ok: bool) -> None:
+    def episode(
+        pick: _Picker, kind: str, quiet: dict[str, Any], autonomous_ok: bool, reached: set[str]
+    ) -> None:
         n = pick(range(2, min(4, max(2, config.max_agents)) + 1))
         subject = pick(range(1, n + 1))
         asked = kind == "demo" and (not autonomous_ok or pick([False, False, False, True]))
@@ -189,7 +195,7 @@ def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None
             raise AdapterAbort(exc, world.trace.render(last=_ABORT_TRACE_LINES)) from exc
         finally:
             sink.exercised.update(checker.exercised)
-            sink.reached.update(c for c, k in checker.exercised.items() if k > 0)
+            reached.update(c for c, k in checker.exercised.items() if k > 0)
             world.close()
 
     return body
