@@ -130,6 +130,8 @@ def test_agent_rejects_bad_parameters() -> None:
         ProtocolAgent(1, rng, {"stratgy": "none"})
     with pytest.raises(AgentConfigError, match="protocol: unknown protocol parameter"):
         ProtocolAgent(1, rng, {"protocol": {"eps": 1}})
+    with pytest.raises(AgentConfigError, match="autonomous must be true or false"):
+        ProtocolAgent(1, rng, {"autonomous": "yes"})  # PORT-10: a boolean
 
 
 def test_actions_validate_against_the_port_schema() -> None:

@@ -27,6 +27,7 @@ def test_defaults_are_the_papers_numbers() -> None:
     [
         ({"strategy": "label_everything"}, "strategy must be one of"),
         ({"reference": "iconic"}, "reference must be one of"),
+        ({"autonomous": "yes"}, "autonomous must be true or false"),
         ({"entropy_threshold": 1.5}, "entropy_threshold"),
         ({"entropy_box_cells": 14}, "odd"),
         ({"max_speed": "fast"}, "max_speed must be a number"),
@@ -96,6 +97,25 @@ def test_robot_answers_the_port() -> None:
     assert robot.hook({"hook": "begin_iteration"}) == {}
     with pytest.raises(ValueError, match="unknown hook"):
         robot.hook({"hook": "teleport"})
+
+
+def test_a_robot_that_is_not_autonomous_opens_only_what_it_is_asked_to() -> None:
+    robot = RobotAgent(1, np.random.default_rng(0), RobotConfig(autonomous=False))
+    obs = {
+        "t": 0.0,
+        "pose": {"x": 0.0, "y": 0.0, "theta": 0.0},
+        "peers": [{"id": 2, "x": 3.0, "y": 0.0}],  # within meeting_range (LM-1)
+        "markers": [],
+        "sonar": None,
+        "messages": [],
+        "motion": {"status": "idle"},
+    }
+    assert robot.step(obs)["messages"] == []  # PORT-10: autonomous false
+    assert robot.hook({"hook": "initiate", "protocol": "label_at_meeting", "peer": 2}) == {
+        "accepted": True
+    }
+    sent = robot.step({**obs, "t": 0.1})["messages"]
+    assert [m["type"] for m in sent] == ["LABEL_MEETING_START"]
 
 
 def test_control_group_makes_and_tells_nothing() -> None:
