@@ -11,13 +11,18 @@ Run ``python -m groundsim.bench_stack`` (options: ``--robots``, ``--seconds``, `
 numba is installed, see refagent.brain.kernels). ``--breakdown`` adds one more run under
 cProfile and prints how its CPU time splits over mapping, planning, behaviours, the
 protocol and the world (`groundsim.cpu_breakdown`), and the functions that take the most.
+``--digest`` runs the scenario once, untimed, and prints the sha256 of every observation and
+action that crossed the port and of every robot's final map (`stack_digest`): a change to
+the stack that is meant to be exact must leave both as they were.
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
+import hashlib
 import io
+import json
 import pstats
 import time
 from typing import Any
@@ -32,7 +37,7 @@ from .collector import quiet_collector
 from .cpu_breakdown import PARTS, breakdown
 from .world import World
 
-__all__ = ["main", "profile_stack", "run_stack_bench"]
+__all__ = ["main", "profile_stack", "run_stack_bench", "stack_digest"]
 
 TARGET_REAL_TIME_FACTOR = 100.0
 
@@ -103,6 +108,52 @@ def profile_stack(
     return pstats.Stats(profiler, stream=io.StringIO())
 
 
+class _Recorded:
+    """Wraps an agent and folds every observation and action into a digest."""
+
+    def __init__(self, agent: Any, digest: Any) -> None:
+        self.agent = agent
+        self.digest = digest
+
+    def step(self, obs: dict[str, Any]) -> dict[str, Any]:
+        action: dict[str, Any] = self.agent.step(obs)
+        self.digest.update(json.dumps([obs, action], sort_keys=True).encode())
+        return action
+
+    def hook(self, request: dict[str, Any]) -> dict[str, Any]:
+        result: dict[str, Any] = self.agent.hook(request)
+        return result
+
+
+def stack_digest(
+    robots: int = 16,
+    seconds: float = 600.0,
+    layout: str = "office_11",
+    strategy: str = "label_at_meeting",
+    seed: int = 1,
+) -> dict[str, str]:
+    """The sha256 of one run's port traffic (every observation and action, in order) and
+    of the robots' final maps (log-odds and window), for telling an exact change to the
+    stack from one that changes behaviour."""
+    _check_scenario(robots, seconds)
+    world = World(layout, np.random.default_rng(seed))
+    port = hashlib.sha256()
+    agents: list[Any] = []
+
+    def factory(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> Any:
+        agent = make_robot_agent(agent_id, rng, params)
+        agents.append(agent)
+        return _Recorded(agent, port)
+
+    world.add_agents(factory, list(range(1, robots + 1)), {"strategy": strategy})
+    with quiet_collector():
+        world.run(seconds)
+    maps = hashlib.sha256()
+    for agent in agents:
+        maps.update(agent.grid.logodds.tobytes() + repr(agent.grid.origin_cell).encode())
+    return {"port": port.hexdigest(), "maps": maps.hexdigest()}
+
+
 def _check_scenario(robots: int, seconds: float, repeat: int = 1) -> None:
     if robots < 1 or seconds <= 0 or repeat < 1:
         raise ValueError("robots and repeat must be at least 1, seconds positive")
@@ -152,6 +203,11 @@ def main(argv: list[str] | None = None) -> int:
         help="use the brain's numpy kernels even where the compiled ones are installed",
     )
     parser.add_argument(
+        "--digest",
+        action="store_true",
+        help="instead of timing, print the sha256 of one run's port traffic and final maps",
+    )
+    parser.add_argument(
         "--breakdown",
         action="store_true",
         help="add a profiled run and print where its CPU time goes",
@@ -169,6 +225,17 @@ def main(argv: list[str] | None = None) -> int:
 
 def _report(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Run the benchmark as asked and print its figures."""
+    if args.digest:  # a check of exactness, not a timing
+        try:
+            d = stack_digest(args.robots, args.seconds, args.layout, args.strategy, args.seed)
+        except ValueError as exc:
+            parser.error(str(exc))
+        which = "compiled (numba)" if kernels.COMPILED else "numpy"
+        print(f"{args.robots} robots ({args.strategy}), {args.layout}, {args.seconds:g} s, "
+              f"seed {args.seed}; {which} brain kernels")
+        print(f"sha256 of the port traffic: {d['port']}")
+        print(f"sha256 of the final maps:   {d['maps']}")
+        return
     try:
         r = run_stack_bench(
             args.robots, args.seconds, args.layout, args.strategy, args.seed, args.repeat

@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -101,13 +102,31 @@ SIDE_SHARE = 0.6
 
 
 def frontier_points(grid: OccupancyGrid) -> np.ndarray:
-    """Centres (metres) of free cells next to unknown ones: where exploring pays off."""
-    states = grid.states()
-    padded = np.pad(states, 1, constant_values=CellState.UNKNOWN)
-    unknown = padded == CellState.UNKNOWN
-    near_unknown = unknown[:-2, 1:-1] | unknown[2:, 1:-1] | unknown[1:-1, :-2] | unknown[1:-1, 2:]
-    frontier = (states == CellState.FREE) & near_unknown
-    ix, iy = np.nonzero(frontier)
+    """Centres (metres) of free cells next to unknown ones, in cell order (``ix``, then
+    ``iy``): where exploring pays off. Cells beyond the stored window are unknown, so
+    every free cell on its edge counts."""
+    free = grid.free_mask()
+    unknown = ~grid.known_mask()
+    nx_, ny_ = free.shape
+    # whether a 4-neighbour is unknown: shifts of the flat (row-major) array, one row
+    # (ny_ cells) for the x neighbours and one cell for the y ones; numpy is several
+    # times quicker on such contiguous runs than on 2-D slices. A y shift wraps from
+    # one row's end to the next row's start, which only the edge columns see, and
+    # those have a neighbour outside the window anyway.
+    u = unknown.ravel()
+    near = np.empty_like(u)
+    near[ny_:] = u[:-ny_]
+    near[:ny_] = True  # the first row: its x - 1 neighbour is outside
+    near[:-ny_] |= u[ny_:]
+    near[1:] |= u[:-1]
+    near[:-1] |= u[1:]
+    edge = near.reshape(nx_, ny_)
+    edge[-1] = True
+    edge[:, 0] = True
+    edge[:, -1] = True
+    # flat indices and divmod: the same cells in the same order as np.nonzero gives,
+    # which on a 2-D array is several times slower
+    ix, iy = np.divmod(np.flatnonzero(free.ravel() & near), ny_)
     if ix.size == 0:
         return np.empty((0, 2))
     i0, j0 = grid.origin_cell
@@ -182,10 +201,15 @@ class Coverage:
         self.reach = max(0.0, sight - cell * math.sqrt(0.5))
         self.seen: set[tuple[int, int]] = set()
         self._last: Point | None = None
+        # `seen` as sorted int64 keys (`_key`), for looking many cells up at once; made
+        # again when `seen` has changed since
+        self._keys = np.empty(0, dtype=np.int64)
+        self._keys_of = -1  # the size of `seen` the keys were made from
 
     def reset(self) -> None:
         self.seen.clear()
         self._last = None
+        self._keys_of = -1
 
     def visit(self, x: float, y: float) -> None:
         if self._last is not None and math.dist(self._last, (x, y)) < 0.2:
@@ -208,8 +232,16 @@ class Coverage:
 
     def _unseen(self, ci: np.ndarray, cj: np.ndarray) -> np.ndarray:
         """For each coarse cell (ci[k], cj[k]), whether it is not searched yet."""
-        pairs = zip(ci.tolist(), cj.tolist(), strict=True)
-        return np.array([pair not in self.seen for pair in pairs], dtype=bool)
+        if len(self.seen) != self._keys_of:  # `seen` only grows between resets
+            self._keys = np.sort(np.array([_key(i, j) for i, j in self.seen], dtype=np.int64))
+            self._keys_of = len(self.seen)
+        keys = self._keys
+        wanted = _key(ci.astype(np.int64), cj.astype(np.int64))
+        if keys.size == 0:
+            return np.ones(wanted.shape, dtype=bool)
+        at = np.minimum(np.searchsorted(keys, wanted), keys.size - 1)
+        out: np.ndarray = keys[at] != wanted
+        return out
 
     def unsearched_targets(
         self, grid: OccupancyGrid, allowed: np.ndarray | None = None
@@ -236,17 +268,22 @@ class Coverage:
         padded = np.zeros((bx * k, by * k), dtype=bool)
         padded[i0 - a0 : i0 - a0 + nx_, j0 - b0 : j0 - b0 + ny_] = allowed
         blocks = padded.reshape(bx, k, by, k).transpose(0, 2, 1, 3).reshape(bx, by, k * k)
-        order = _block_order(k)
-        ranked = blocks[:, :, order]
-        has = ranked.any(axis=2)
-        qi, qj = np.nonzero(has)
+        qi, qj = np.nonzero(blocks.any(axis=2))
         if self.seen:
             unseen = self._unseen(qi + a0 // k, qj + b0 // k)
             qi, qj = qi[unseen], qj[unseen]
-        offset = order[np.argmax(ranked[qi, qj], axis=1)]
+        # in each block left, the first allowed cell from the centre outwards
+        order = _block_order(k)
+        offset = order[np.argmax(blocks[qi, qj][:, order], axis=1)]
         cells_i = a0 + qi * k + offset // k
         cells_j = b0 + qj * k + offset % k
         return np.stack(((cells_i + 0.5) * res, (cells_j + 0.5) * res), axis=1)
+
+
+def _key(i: Any, j: Any) -> Any:
+    """One int64 for a coarse cell (i, j), |i|, |j| < 2**31 (a map of 10^9 m), that
+    orders as the pairs do."""
+    return (i << 32) + (j + (1 << 31))
 
 
 @functools.cache
