@@ -192,7 +192,10 @@ class Coverage:
     """Where the robot has already looked for the goal: coarse cells whose whole area it
     has passed close enough to see (the goal is seen only a metre or so away), so that
     the search goes where it has not looked rather than where it has not mapped: sonar
-    maps a room long before the robot has been near every spot of it."""
+    maps a room long before the robot has been near every spot of it.
+
+    `seen` (the searched coarse cells) is for reading: it changes through `visit` and
+    `reset` only, which the look-ups of many cells at once (`_unseen`) rely on."""
 
     def __init__(self, cell: float = 0.5, sight: float = 1.0) -> None:
         self.cell = cell

@@ -496,3 +496,21 @@ def test_leaf_search_finds_the_path_networkx_finds(seed: int) -> None:
         assert tree.leaf_path(a, b) == want == copied.leaf_path(a, b)
         compared += len(want) > 3
     assert compared > 10  # most pairs are some leaves apart
+
+
+def test_the_cached_blocked_map_follows_every_change_of_the_grid() -> None:
+    """The planner inflates again only round the obstacle cells that changed; after each
+    of a run of changes its map is the grid's blocked map made anew."""
+    occ = np.zeros((60, 60), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    grid = OccupancyGrid.from_occupancy(occ, (-30, -30))
+    planner = Planner()
+    rng = np.random.default_rng(5)
+    for step in range(20):
+        if step % 3 == 0:
+            grid.mark_occupied(*rng.uniform(-2.9, 2.9, size=2))
+        elif step % 3 == 1:
+            grid.mark_free_disk(*rng.uniform(-2.5, 2.5, size=2), 0.5)
+        cells = planner.standable_cells(grid)
+        anew = grid.blocked(planner.inflation_radius(grid))
+        assert np.array_equal(cells, ~anew)

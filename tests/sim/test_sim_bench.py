@@ -8,7 +8,7 @@ import pytest
 
 from groundsim.bench import main, run_bench
 from groundsim.bench_stack import main as stack_main
-from groundsim.bench_stack import profile_stack, run_stack_bench
+from groundsim.bench_stack import profile_stack, run_stack_bench, stack_digest
 from groundsim.cpu_breakdown import breakdown
 
 
@@ -40,6 +40,18 @@ def test_stack_bench_command(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         stack_main(["--repeat", "0"])
     assert "repeat must be at least 1" in capsys.readouterr().err
+
+
+def test_stack_digest_tells_runs_apart_and_repeats(capsys: pytest.CaptureFixture[str]) -> None:
+    first = stack_digest(robots=2, seconds=3.0, layout="open_8", seed=1)
+    assert stack_digest(robots=2, seconds=3.0, layout="open_8", seed=1) == first
+    other = stack_digest(robots=2, seconds=3.0, layout="open_8", seed=2)
+    assert other["port"] != first["port"] and other["maps"] != first["maps"]
+    argv = ["--robots", "2", "--seconds", "3", "--layout", "open_8", "--digest"]
+    assert stack_main(argv) == 0
+    out = capsys.readouterr().out
+    assert f"port traffic: {first['port']}" in out and f"final maps:   {first['maps']}" in out
+    assert "real-time factor" not in out  # a check, not a timing
 
 
 def test_stack_bench_runs_on_the_numpy_kernels_when_asked(
