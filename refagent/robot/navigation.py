@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from refagent.brain import CellState, OccupancyGrid, Planner
+from refagent.brain import OccupancyGrid, Planner
 
 __all__ = ["PathFollower", "avoid", "avoid_reach", "frontier_points", "steer", "wrap"]
 

@@ -10,7 +10,7 @@ import pytest
 
 from refagent.brain import OccupancyGrid
 from refagent.robot import RobotAgent, RobotConfig, RobotConfigError
-from refagent.robot.navigation import avoid, frontier_points, steer
+from refagent.robot.navigation import Coverage, avoid, frontier_points, steer
 
 
 def test_defaults_are_the_papers_numbers() -> None:
@@ -73,6 +73,42 @@ def test_frontiers_lie_between_free_and_unknown() -> None:
     points = frontier_points(grid)
     assert len(points) == 18
     assert np.allclose(points[:, 0], 0.95)  # the free column next to the unknown half
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_frontiers_are_every_free_cell_with_an_unknown_neighbour(seed: int) -> None:
+    """Against the definition, cell by cell, on a random map: beyond the window is
+    unknown, so free cells on its edge are frontier cells too."""
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 12)), int(rng.integers(1, 12)))
+    occupied = rng.random(shape) < 0.2
+    known = rng.random(shape) < 0.7
+    grid = OccupancyGrid.from_occupancy(occupied, (-3, 5), known=known)
+    free = known & ~occupied
+    expected = []
+    for ix in range(shape[0]):
+        for iy in range(shape[1]):
+            around = [(ix - 1, iy), (ix + 1, iy), (ix, iy - 1), (ix, iy + 1)]
+            unknown_next = any(
+                not (0 <= i < shape[0] and 0 <= j < shape[1]) or not known[i, j]
+                for i, j in around
+            )
+            if free[ix, iy] and unknown_next:
+                expected.append([(ix - 3 + 0.5) * 0.1, (iy + 5 + 0.5) * 0.1])
+    assert frontier_points(grid).tolist() == expected  # the same points, in cell order
+
+
+def test_coverage_tells_searched_cells_from_the_others() -> None:
+    coverage = Coverage(cell=0.5, sight=1.0)
+    coverage.visit(-3.1, 2.2)
+    coverage.visit(0.4, -0.3)
+    ci = np.array([-7, -6, -6, 0, 0, -1, 5, -2**20])
+    cj = np.array([4, 4, 5, -1, 0, -1, 5, 2**20])
+    expected = [(i, j) not in coverage.seen for i, j in zip(ci.tolist(), cj.tolist(), strict=True)]
+    assert coverage._unseen(ci, cj).tolist() == expected
+    assert not all(expected) and any(expected)
+    coverage.reset()
+    assert coverage._unseen(ci, cj).all()
 
 
 def test_robot_answers_the_port() -> None:
