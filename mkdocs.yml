@@ -102,6 +102,7 @@ nav:
       - Decision table: reference/decision-table.md
       - Parameters and timers: reference/parameters.md
       - Agent port: reference/port.md
+      - Spec coverage: reference/coverage.md
       - Anchor scheme: reference/anchors.md
   # The hook appends the API pages of the modules that import.
   - API reference:

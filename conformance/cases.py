@@ -5,7 +5,9 @@ anchor of the clause in the protocol reference (`clause_anchor`: the published s
 `reference/protocol/#CR-4`).
 Every check the suite runs reports its findings under one of these IDs. A case is
 **optional** when the behaviour it tests is the agent's choice (a symbolic goal
-reference, say): never seeing it is "not applicable" rather than inconclusive.
+reference, say): never seeing it is "not applicable" rather than inconclusive. A case
+may check more clauses than its own (`also`): only where its check really fails when
+such a clause is broken; the spec coverage (`groundconformance.coverage`) counts them.
 """
 
 from __future__ import annotations
@@ -24,11 +26,19 @@ class Case:
     id: str
     title: str
     optional: bool = False
+    also: tuple[str, ...] = ()
+    """Further clauses the case checks: its check fails when one of them is broken
+    (AG-8.invalid also checks PORT-6's MUST). Read by `groundconformance.coverage`."""
 
     @property
     def clause(self) -> str:
         """The spec clause this case tests (the part of the ID before the first dot)."""
         return self.id.split(".", 1)[0]
+
+    @property
+    def clauses(self) -> tuple[str, ...]:
+        """Every clause the case checks: its own, then those of `also`."""
+        return (self.clause, *self.also)
 
 
 DOCS_URL = "https://groundcomm.github.io/groundcomm/"
@@ -44,7 +54,11 @@ def clause_anchor(clause: str, base: str = DOCS_URL) -> str:
 
 
 _ALL = [
-    Case("MSG-1.schema", "every message an agent sends validates against the message schema"),
+    Case(
+        "MSG-1.schema",
+        "every message an agent sends validates against the message schema",
+        also=("PORT-9",),
+    ),
     Case("MSG-4.conv", "a conversation id is fresh when opened and carried by every reply"),
     Case("MSG-5.msg_id", "msg_id strictly increases over the sender's life, across restarts"),
     Case("MSG-6.reply", "in_reply_to is null when opening, else the peer's last msg_id"),
@@ -56,10 +70,22 @@ _ALL = [
     Case("AG-2.open", "no conversation is opened while one is held"),
     Case("AG-3.busy", "an invitation that arrives while busy is refused in its conversation"),
     Case("AG-4.crossing", "crossing invitations: the smaller id goes ahead"),
-    Case("AG-5.cooldown", "while cooling down an agent refuses invitations and opens none"),
-    Case("AG-6.backoff", "no invitation of a protocol within reinvite_backoff of a refusal"),
+    Case(
+        "AG-5.cooldown",
+        "while cooling down an agent refuses invitations and opens none",
+        also=("AG-2",),
+    ),
+    Case(
+        "AG-6.backoff",
+        "no invitation of a protocol within reinvite_backoff of a refusal",
+        also=("AG-2",),
+    ),
     Case("AG-7.stray", "a message of no held conversation, or from a stranger, is ignored"),
-    Case("AG-8.invalid", "an invalid inbox item (not JSON, failing the schema) changes nothing"),
+    Case(
+        "AG-8.invalid",
+        "an invalid inbox item (not JSON, failing the schema) changes nothing",
+        also=("PORT-6", "MSG-8"),
+    ),
     Case("AG-9.duplicate", "a message already processed is discarded"),
     Case("AG-10.machine", "every message and motion request is explained by the state machines"),
     Case("AG-11.motion", "during a conversation the motion is the conversation's"),
@@ -71,19 +97,52 @@ _ALL = [
     Case("LM-6.place", "a meeting grounds the label at the midpoint with meeting_refcount"),
     Case("LM-6.agree", "after a fault-free meeting both hold the label at one world place"),
     Case("LM-7.taken", "a proposal of a held or reserved label is answered by a counter-proposal"),
-    Case("LM-8.timeout", "a meeting ends within meeting_timeout"),
+    Case(
+        "LM-8.timeout",
+        "a meeting ends at meeting_timeout: not before it is due, at most one step after",
+        also=("AG-13",),
+    ),
     Case("LX-6.shown", "THIS_IS_LOC names the LX-1 grounding with its current refcount"),
-    Case("LX-9.timeout", "every waiting state of the location exchanger ends within its timer"),
+    Case(
+        "LX-7.age",
+        "the observer answers THIS_IS_LOC only with a perception at most perception_max_age old",
+    ),
+    Case(
+        "LX-9.timeout",
+        "each waiting state of the location exchanger ends at its timer: not before, "
+        "at most one step after",
+        also=("AG-13",),
+    ),
     Case(
         "CR-2.nearer",
         "A held within epsilon of P is the grounding at P, even with another grounding nearer",
     ),
-    Case("CR-3.none", "no conflict: the observer adopts A at P with c1+1, LOC_LABELLED"),
-    Case("CR-4.case1", "case 1 (place known under B) resolved as the table says, cB+1 if B wins"),
-    Case("CR-5.case2", "case 2 (A known elsewhere) resolved as the table says"),
+    Case(
+        "CR-3.none",
+        "no conflict: the observer adopts A at P with c1+1, LOC_LABELLED",
+        also=("CR-1", "LX-8"),
+    ),
+    Case(
+        "CR-4.case1",
+        "case 1 (place known under B) resolved as the table says, cB+1 if B wins",
+        also=("CR-1", "LX-8"),
+    ),
+    Case(
+        "CR-5.case2",
+        "case 2 (A known elsewhere) resolved as the table says",
+        also=("CR-1", "LX-8"),
+    ),
     Case("CR-6.tie", "ties go to the observer in every case"),
-    Case("CR-7.case3_same", "case 3, same grounding: both take the higher count"),
-    Case("CR-8.case3_diff", "case 3, different groundings: decided by c1 against cA"),
+    Case(
+        "CR-7.case3_same",
+        "case 3, same grounding: both take the higher count",
+        also=("CR-1", "LX-8"),
+    ),
+    Case(
+        "CR-8.case3_diff",
+        "case 3, different groundings: decided by c1 against cA",
+        also=("CR-1", "LX-8"),
+    ),
     Case("CR-9.demonstrator", "the demonstrator applies the reply as the table's section says"),
     Case("CR-10.agree", "after a fault-free demonstration both hold one label for the place"),
     Case(
@@ -102,6 +161,11 @@ _ALL = [
     Case("LX-1.nearest", "the grounding shown is the nearest such (higher count, smaller label)"),
     Case("AG-14.nearest", "an agent opens with the nearest peer that qualifies (smaller id)", True),
     Case("GR-4.pair", "a symbolic reference names the pair GR-4 chooses", True),
+    Case(
+        "PORT-10.repeatable",
+        "a schedule replayed with the same seeds goes exactly as the first time",
+        also=("PORT-14",),
+    ),
 ]
 
 CASES: dict[str, Case] = {c.id: c for c in _ALL}

@@ -21,7 +21,14 @@ each under its case ID (`groundconformance.cases`):
   coordinates; the meeting place and count (LM-6);
 - goal references (GR-2, GR-3, GR-4) against the goal marker the sender perceived;
 - the openings: triggers, peer and demonstrated grounding (LM-1, LX-1, AG-14), by
-  `groundconformance.openings`.
+  `groundconformance.openings`;
+- the observer's use of its perception of the demonstrator when THIS_IS_LOC arrives:
+  it answers exactly when that perception is at most `perception_max_age` old (LX-7);
+- timers on both sides of their value, for the conversations the scheduler watches
+  (`watch_timer`: it holds the peer back, so only the timer can end the conversation):
+  the conversation does not end before its timer is due, and it has ended at the
+  first step after the due time (LM-8, LX-9). Unwatched conversations are only held to
+  the monitor's `grace`.
 
 A conversation is **fault-free** when none of its messages was dropped, duplicated,
 delayed or reordered and neither party was moved, hidden, crashed, hooked into or
@@ -59,6 +66,7 @@ CASE_OF_TABLE_CASE = {
 """The case ID judging each case of the decision table."""
 
 _TIMER_ROWS_CASE = {"label_at_meeting": "LM-8.timeout", "location_exchanger": "LX-9.timeout"}
+_TIMER_EPS = 1e-6  # seconds: float slack on a timer's due time
 
 
 @dataclass(frozen=True)
@@ -125,6 +133,8 @@ class Checker:
         self._idle: dict[int, int] = {}
         self.idle_listing = idle_listing
         self.openings = OpeningChecks(self)
+        self.watched: dict[int, Conv] = {}
+        self.last_sent: dict[int, list[dict[str, Any]]] = {}
         for a in world.agent_ids:
             self.refresh(a)
 
@@ -208,11 +218,13 @@ class Checker:
     def crash(self, agent: int) -> None:
         self.world.crash(agent)
         self.disturb(agent)
+        self.watched.pop(agent, None)
         self.kb[agent] = []
 
     def restart(self, agent: int) -> None:
         self.world.restart(agent)
         self.disturb(agent)
+        self.watched.pop(agent, None)
         self.monitors[agent].restart()
         self.openings.restarted(agent)
         self.last_seen.pop(agent, None)
@@ -300,6 +312,83 @@ class Checker:
         if isinstance(item, dict) and isinstance(item.get("conv"), str):
             self._tainted.add(item["conv"])
 
+    def watch_timer(self, agent: int) -> Conv | None:
+        """Judge the timer of the agent's current waiting state strictly (see the module
+        docstring); the scheduler calls it once it holds the peer back, so that nothing
+        but the timer can end the conversation (an abort, AG-12, would read as an early
+        expiry: the suite's schedules give an agent no reason for one). Returns the
+        conversation watched, or None when the agent is in no one waiting state."""
+        conv = self.monitors[agent].certain_conv() if self.world.alive(agent) else None
+        if conv is None or conv.deadline is None or conv.timer is None:
+            return None
+        self.watched[agent] = conv
+        return conv
+
+    def _check_watched(self, a: int, t: float) -> None:
+        conv = self.watched.get(a)
+        if conv is None or conv.deadline is None:
+            return
+        case = _TIMER_ROWS_CASE[conv.protocol]
+        held = self.monitors[a].holds(conv.conv_id, conv.state)
+        if held is None:
+            del self.watched[a]  # moved on (or uncertain): the hold did not work
+            return
+        due = conv.deadline
+        if held and t > due + _TIMER_EPS:
+            del self.watched[a]
+            self.violation(
+                case,
+                a,
+                f"A{a} is still in {conv.describe()} at t={t:.2f}: its {conv.timer} timer "
+                f"was due at t={due:.2f}, and a timer expires at the first step whose t is "
+                "at least its due time (the peer was held back)",
+            )
+        elif not held:
+            del self.watched[a]
+            self.exercise(case)
+            if t < due - _TIMER_EPS:
+                self.violation(
+                    case,
+                    a,
+                    f"A{a} ended {conv.describe()} at t={t:.2f}, before its {conv.timer} "
+                    f"timer was due at t={due:.2f} (the peer was held back, so nothing but "
+                    "the timer could end it)",
+                )
+
+    def _check_perception_age(
+        self, a: int, view: StepView, convs: Mapping[str, Conv], sent: Sequence[dict[str, Any]]
+    ) -> None:
+        """LX-7: an observer answers THIS_IS_LOC exactly when its latest perception of
+        the demonstrator is at most perception_max_age old."""
+        max_age = float(self.params["perception_max_age"])
+        for it in view.inbox:
+            m = it.message
+            if it.kind != "valid" or m is None or m["type"] != "THIS_IS_LOC":
+                continue
+            conv = convs.get(str(m["conv"]))
+            if (
+                conv is None
+                or conv.role != "observer"
+                or conv.state != "FOLLOWING"
+                or m["sender"] != conv.peer
+                or m["in_reply_to"] != conv.last_sent
+            ):
+                continue
+            seen = view.last_seen.get(conv.peer)
+            fresh = seen is not None and view.t - seen <= max_age + _TIMER_EPS
+            answered = any(s["conv"] == conv.conv_id and s["type"] in VERDICTS for s in sent)
+            self.exercise("LX-7.age")
+            if fresh != answered:
+                age = "never" if seen is None else f"{view.t - seen:.2f} s ago"
+                must = "answer it" if fresh else "end the conversation without answering"
+                self.violation(
+                    "LX-7.age",
+                    a,
+                    f"A{a} got THIS_IS_LOC from A{conv.peer} at t={view.t:.2f} and last "
+                    f"perceived it {age} (perception_max_age {max_age} s): it must {must}; "
+                    + ("it answered" if answered else "it sent no verdict"),
+                )
+
     def leap(self, dt: float) -> None:
         """Advance the clock by a large step: every conversation running is disturbed."""
         self.world.advance(dt)
@@ -377,9 +466,13 @@ class Checker:
         )
         self._check_messages(a, sent)
         self._count_monitor_cases(view, certain)
+        self.last_sent[a] = sent
         result = monitor.step(view)
         if result.failure is not None:
             self.violation(result.failure.case, a, result.failure.detail)
+        elif a in self.watched:
+            self._check_watched(a, t)
+        self._check_perception_age(a, view, convs_before, sent)
         for tid in result.taken:
             if tid.startswith(("LM.I05", "LM.I10", "LM.R06")):
                 self.exercise("LM-8.timeout")

@@ -229,6 +229,17 @@ class AgentMonitor:
         held = {h.conv is not None for h in self.hyps}
         return held.pop() if len(held) == 1 else None
 
+    def holds(self, conv_id: str, state: str) -> bool | None:
+        """Whether the agent is in conversation `conv_id` in `state`: True when every
+        hypothesis says so, False when none holds that conversation at all (it ended),
+        None otherwise (uncertain, or the conversation moved on to another state)."""
+        inside = [h.conv is not None and h.conv.conv_id == conv_id for h in self.hyps]
+        if not any(inside):
+            return False
+        if all(inside) and all(h.conv is not None and h.conv.state == state for h in self.hyps):
+            return True
+        return None
+
     def certain_conv(self) -> Conv | None:
         """The conversation when every hypothesis holds the same one (by id and state)."""
         convs = {h.conv for h in self.hyps}

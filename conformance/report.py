@@ -7,7 +7,9 @@
   settings, exit code, timing) and one entry per case with its verdict, clause, link,
   how often it was exercised, why it did not pass and, for a failure, the violations,
   the replay command and blob, and the message trace as a list of events (and
-  rendered, as `trace_text`);
+  rendered, as `trace_text`); and `coverage`, one entry per clause of the spec
+  (`groundconformance.coverage`): its key word, whom a MUST binds, the cases that
+  check it and how many schedules reached them;
 - `junit.xml`: one `<testcase>` per case: a `failure` element for `fail` (type
   `violation`) and `xpass`, an `error` element of type `inconclusive` for a case no
   schedule reached (a CI view must not show it green), a `skipped` element only for
@@ -16,7 +18,7 @@
 - `report.md`: a summary table linking each case to its clause on the published
   documentation site (`groundconformance.cases.DOCS_URL`, anchors as docs/reference/anchors.md
   describes) and, for each failure, its violations, the replay command and the message
-  sequence.
+  sequence, and the spec coverage table.
 
 Links never point at a path relative to the report: a report is read wherever it was
 copied to (a CI artefact, a ticket).
@@ -36,6 +38,7 @@ from typing import Any
 import groundspec
 import groundspec.version
 from groundconformance.cases import DOCS_URL, clause_anchor
+from groundconformance.coverage import to_markdown_table
 from groundconformance.runner import CaseResult, SuiteResult
 from groundconformance.schemas import PORT_VERSION
 
@@ -143,6 +146,7 @@ def to_index(
         "settings": result.settings,
         "verdicts": result.verdicts(),
         "cases": [_case_entry(c, docs, directory) for c in result.cases],
+        "coverage": result.coverage(docs),
     }
 
 
@@ -275,6 +279,15 @@ def to_markdown(
         lines += ["", "How hypothesis found it:", "", "```", c.failure.replay.strip(), "```"]
         lines += ["", "Message sequence (last events before the violation):", "", "```"]
         lines += [c.failure.trace, "```"]
+    lines += [
+        "",
+        "## Spec coverage",
+        "",
+        "Every clause of the spec with its strongest key word, whom a MUST binds, the "
+        "cases of this run that check it and in how many schedules they applied.",
+        "",
+        *to_markdown_table(result.coverage(docs)),
+    ]
     return "\n".join(lines) + "\n"
 
 

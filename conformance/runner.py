@@ -58,8 +58,9 @@ from groundconformance.budget import (
     RunBudget,
     budgeted,
 )
-from groundconformance.cases import CASES, select_cases
+from groundconformance.cases import CASES, DOCS_URL, select_cases
 from groundconformance.checks import Violation
+from groundconformance.coverage import coverage_rows
 from groundconformance.defaults import (
     DEFAULT_BOUNDS_EXAMPLES,
     DEFAULT_CONVERGENCE_EXAMPLES,
@@ -75,8 +76,10 @@ from groundconformance.exit_codes import (
 )
 from groundconformance.machines import agreed_protocol
 from groundconformance.scheduler import (
+    PROBE_EVENTS,
     AdapterAbort,
     RunConfig,
+    ScheduleReplayed,
     Sink,
     ViolationFound,
     chaos_machine,
@@ -185,6 +188,14 @@ class SuiteResult:
     """Why the run stopped before it had finished (its budget ran out), or None."""
     environment: dict[str, str] = field(default_factory=dict)
     """Python and hypothesis versions and the platform the run ran on."""
+    clause_schedules: dict[str, int] = field(default_factory=dict)
+    """Per spec clause, in how many schedules a case checking it applied (coverage)."""
+
+    def coverage(self, docs: str = DOCS_URL) -> list[dict[str, Any]]:
+        """The spec coverage of this run, linked into `docs`
+        (`groundconformance.coverage.coverage_rows`)."""
+        reached = {c.id: c.schedules for c in self.cases}
+        return coverage_rows(reached, self.clause_schedules, [c.id for c in self.cases], docs)
 
     def by_id(self, case_id: str) -> CaseResult:
         return next(c for c in self.cases if c.id == case_id)
@@ -480,7 +491,7 @@ def run_suite(
     agent_params, protocol = agreed_protocol(agent_params, protocol_overrides)
     clock = RunBudget(budget, shrink_seconds=shrink_seconds, shrink_examples=shrink_examples)
     failures: dict[str, CaseFailure] = {}
-    sink = Sink()
+    sink = Sink(selected=frozenset(selected))
     adapter_error: str | None = None
     agent_stderr: list[str] = []
     handshake: dict[str, str] = {}
@@ -655,6 +666,24 @@ def run_suite(
                 if phase[0].startswith("shrinking"):
                     phase[0] = "searching"
             break
+    if (
+        _REPEATABLE in selected
+        and _REPEATABLE not in failures
+        and adapter_error is None
+        and budget_note is None
+        and sink.probe is not None
+    ):
+        try:
+            replayed = _check_repeatable(sink, config(set()), seed, steps, convergence_examples)
+        except (AdapterAbort, AdapterError) as exc:
+            error = exc.error if isinstance(exc, AdapterAbort) else exc
+            adapter_error = error.report()
+            agent_stderr = list(error.stderr_tail)
+        except BudgetExhausted as exc:
+            budget_note = f"{exc.detail} while replaying a schedule for {_REPEATABLE}"
+        else:
+            if replayed is not None:
+                failures[_REPEATABLE] = replayed
     results = []
     for cid in selected:
         c = CASES[cid]
@@ -698,6 +727,66 @@ def run_suite(
         started_at=started_at,
         budget_note=budget_note,
         environment=_environment(),
+        clause_schedules=dict(sink.clauses),
+    )
+
+
+_REPEATABLE = "PORT-10.repeatable"
+
+
+def _check_repeatable(
+    sink: Sink, cfg: RunConfig, seed: int, steps: int, convergence_examples: int
+) -> CaseFailure | None:
+    """PORT-10 (and PORT-14 over stdio, where the replay runs in processes reset for
+    it): run the probe schedule of `sink` again, exactly, and compare the two traces
+    event by event. Returns the failure when they differ; counts the case as reached."""
+    assert sink.probe is not None
+    choices, first = sink.probe
+    blob = _blob(choices)
+    assert blob is not None
+    replay_sink = Sink(selected=frozenset(), replaying=True)
+    replay_sink.on_example = sink.on_example
+    again: str | None = None
+    try:
+        with with_reporter(lambda _: None):
+            run_scenario(
+                "chaos",
+                cfg,
+                replay_sink,
+                seed,
+                1,
+                steps,
+                False,
+                convergence_examples,
+                reproduce=(hypothesis.__version__, blob),
+            )
+    except ScheduleReplayed as done:
+        again = done.trace
+    except Exception as exc:  # the schedule did not run through the same way
+        again = f"(the replay stopped: {type(exc).__name__}: {exc})"
+    sink.exercised[_REPEATABLE] += 1
+    sink.reached[_REPEATABLE] += 1
+    sink.clauses.update(CASES[_REPEATABLE].clauses)
+    if again == first:
+        return None
+    old, new = first.splitlines(), (again or "").splitlines()
+    at = next((k for k, (x, y) in enumerate(zip(old, new, strict=False)) if x != y), None)
+    if at is None:
+        at = min(len(old), len(new))
+    shown = old[max(0, at - 20) : at + 1]
+    detail = (
+        f"a schedule replayed with the same seeds went differently from event line {at + 1}"
+        f": first {old[at] if at < len(old) else '(the end)'!r}, then "
+        f"{new[at] if at < len(new) else '(the end)'!r}; an agent must draw all its "
+        "randomness from the seed it is given and depend on nothing else (PORT-10), and "
+        "a reset agent must behave as a new one (PORT-14)"
+    )
+    return CaseFailure(
+        [Violation(_REPEATABLE, 0.0, None, detail)],
+        "\n".join(shown),
+        f"scenario chaos, seed {seed}: the first schedule of at least {PROBE_EVENTS} events",
+        "chaos",
+        blob=blob,
     )
 
 

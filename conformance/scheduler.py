@@ -45,13 +45,16 @@ from hypothesis.stateful import (
 )
 
 from groundconformance.adapters import HandleFactory
+from groundconformance.cases import CASES
 from groundconformance.checks import Checker, Violation
 from groundconformance.errors import AdapterError
 from groundconformance.harness import HarnessWorld
 
 __all__ = [
+    "PROBE_EVENTS",
     "AdapterAbort",
     "RunConfig",
+    "ScheduleReplayed",
     "Sink",
     "ViolationFound",
     "chaos_machine",
@@ -90,6 +93,15 @@ class Sink:
     exercised: Counter[str] = field(default_factory=Counter)
     reached: Counter[str] = field(default_factory=Counter)
     """In how many schedules each case applied at least once (for spec coverage)."""
+    clauses: Counter[str] = field(default_factory=Counter)
+    """In how many schedules any case checking each clause applied (`Case.clauses`),
+    of the cases in `selected` (None: every case)."""
+    selected: frozenset[str] | None = None
+    probe: tuple[tuple[Any, ...], str] | None = None
+    """The choices and the full rendered trace of the first schedule whose trace held
+    at least `PROBE_EVENTS` events: the schedule replayed for PORT-10.repeatable."""
+    replaying: bool = False
+    """Set for that replay: the schedule's end raises `ScheduleReplayed` with its trace."""
     seen: list[Violation] = field(default_factory=list)
     examples: int = 0
     latest: ViolationFound | None = None
@@ -100,6 +112,23 @@ class Sink:
         if self.on_example is not None:
             self.on_example()
         self.examples += 1
+
+    def schedule_ends(self, exercised: Mapping[str, int]) -> None:
+        """Count what one schedule reached: its cases, and the clauses they check."""
+        hit = [c for c, k in exercised.items() if k > 0]
+        self.exercised.update(exercised)
+        self.reached.update(hit)
+        mine = [c for c in hit if c in CASES and (self.selected is None or c in self.selected)]
+        self.clauses.update({clause for c in mine for clause in CASES[c].clauses})
+
+    def schedule_trace(self, world: HarnessWorld) -> None:
+        """At a schedule's end: keep it as the probe, or hand the replay's trace back."""
+        if self.replaying:
+            raise ScheduleReplayed(world.trace.render(steps=True))
+        if self.probe is None and len(world.trace) >= PROBE_EVENTS:
+            choices = current_choices()
+            if choices is not None:
+                self.probe = (choices, world.trace.render(steps=True))
 
     def found(self, exc: ViolationFound) -> None:
         self.latest = exc
@@ -120,6 +149,18 @@ def current_choices() -> tuple[Any, ...] | None:
         return tuple(current_build_context().data.choices)
     except Exception:
         return None
+
+
+PROBE_EVENTS = 200
+"""Trace events a schedule needs to be the one replayed for PORT-10.repeatable."""
+
+
+class ScheduleReplayed(Exception):
+    """The end of the replay of the probe schedule, with its full rendered trace."""
+
+    def __init__(self, trace: str) -> None:
+        self.trace = trace
+        super().__init__("schedule replayed")
 
 
 class ViolationFound(AssertionError):
@@ -161,6 +202,10 @@ class AdapterAbort(BaseException):
 _ABORT_TRACE_LINES = 30
 # steps of 0.1 s `late_accept` waits for the initiator to accept the responder's label
 _LATE_ACCEPT_WAIT = 10
+_FINE_STEP = 0.1  # seconds: the step with which timers are approached and passed
+_REACH_STEP = 0.5  # seconds: the step while a held-back conversation reaches its state
+_REACH_TICKS = 16  # steps it may take (the demonstrator drives 1.5 m at 0.5 m/s)
+_NEVER = 1e6  # seconds: an arrival held back this long does not happen in a schedule
 
 _Method = TypeVar("_Method", bound=Callable[..., None])
 
@@ -273,11 +318,14 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
             )
 
         def teardown(self) -> None:
-            if self.checker is not None:
-                sink.exercised.update(self.checker.exercised)
-                sink.reached.update(c for c, k in self.checker.exercised.items() if k > 0)
-            if self.world is not None:
-                self.world.close()
+            try:
+                if self.checker is not None:
+                    sink.schedule_ends(self.checker.exercised)
+                if self.world is not None:
+                    sink.schedule_trace(self.world)
+            finally:
+                if self.world is not None:
+                    self.world.close()
 
         @invariant()
         def no_violation(self) -> None:
@@ -564,6 +612,177 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
                 self.c.leap(deadline - self.w.t)
             self.c.tick(0.1)
 
+        # -- timers reached: a peer held back ---------------------------------------
+        def _hold_tick(
+            self, a: int, b: int, hold: Callable[[dict[str, Any]], bool], dt: float = _FINE_STEP
+        ) -> None:
+            """Drop what `hold` picks of the messages between a and b, then tick `dt`."""
+            for item in self.w.in_flight():
+                if {item.sender, item.receiver} == {a, b} and hold(item.message):
+                    self.c.network_fault(item.seq)
+                    self.w.drop(item.seq)
+            self.c.tick(dt)
+
+        def _reach(
+            self,
+            a: int,
+            b: int,
+            targets: Mapping[int, str],
+            hold: Callable[[dict[str, Any]], bool],
+            on_state: Callable[[int, str], None] | None = None,
+        ) -> bool:
+            """Tick (holding back what `hold` picks) until each agent of `targets` is
+            certainly in its target state; False when that did not happen."""
+            for _ in range(_REACH_TICKS):
+                self._hold_tick(a, b, hold, _REACH_STEP)
+                states = {}
+                for agent in targets:
+                    conv = self.c.monitors[agent].certain_conv()
+                    states[agent] = None if conv is None else conv.state
+                    if on_state is not None and conv is not None:
+                        on_state(agent, conv.state)
+                if all(states[k] == v for k, v in targets.items()):
+                    return True
+            return False
+
+        def _pair_apart(self, i: int, j: int, gap: float) -> tuple[int, int]:
+            """Two live agents, in view of each other, idle and free to open a
+            conversation (every timer, cooldown and back-off waited out), alone at a
+            fresh spot `gap` metres apart (beyond meeting_range and within demo_range,
+            so that neither opens a meeting on its own, LM-1), each stepped once there
+            so that it knows where it stands."""
+            a, b = self.pair(i, j)
+            for k in (a, b):
+                if not self.w.alive(k):
+                    self.c.restart(k)
+                self.w.hide(k, False)
+            x, y = self.fresh_spot()
+            self.move(a, x, y)
+            self.move(b, x + gap, y)
+            self.settle()  # the two end what they held elsewhere, and open nothing here
+            return a, b
+
+        @precondition(lambda self: self.ready())
+        @rule(
+            i=agent_index,
+            j=agent_index,
+            which=st.sampled_from(["invite", "answer", "offer", "drive", "verdict"]),
+            before=st.sampled_from([0.2, 0.7]),
+        )
+        @_stops_on_adapter_error
+        def hold_back(self, i: int, j: int, which: str, before: float) -> None:
+            """Hold a peer back so that a waiting state's timer is reached, and judge it
+            on both sides (LM-8, LX-9): its invitation never arrives (`invite`, `offer`),
+            its answer never arrives (`answer`: both wait for the meeting timer), the
+            demonstrator never arrives at its grounding (`drive`: its drive timer, then
+            the observer's follow timer), or THIS_IS_LOC never arrives (`verdict`: the
+            verdict timer, then the follow timer). Once there, the clock leaps to
+            `before` seconds ahead of the first due time and steps by 0.1 s past it: an
+            expiry earlier than that shows at the first step after the leap."""
+            a, b = self._pair_apart(i, j, 4.5)
+            ax, ay = self.w.world_position(a)
+            meeting = which in ("invite", "answer")
+            if not meeting:
+                self.c.create_grounding(a, ax + 1.5, ay, refcount=1)
+            protocol = "label_at_meeting" if meeting else "location_exchanger"
+            if not self.c.initiate(a, protocol, b):
+                return
+
+            def everything(m: dict[str, Any]) -> bool:
+                return True
+
+            hold: Callable[[dict[str, Any]], bool] = everything
+            targets: dict[int, str] = {}
+            held_arrival: list[int] = []
+
+            def hold_arrival(agent: int, state: str) -> None:
+                if which != "drive":
+                    return
+                if agent == a and state == "LEADING" and not held_arrival:
+                    request, status = self.w.motion(a)
+                    goto = request is not None and request.get("kind") == "goto"
+                    if goto and status == "moving":
+                        self.w.set_arrival(a, self.w.t + _NEVER)
+                        held_arrival.append(a)
+
+            if which == "invite":
+                targets = {a: "INVITING"}
+            elif which == "answer":
+
+                def hold(m: dict[str, Any]) -> bool:
+                    return bool(m["sender"] == b)
+
+                targets = {a: "INVITING", b: "NEGOTIATING"}
+            elif which == "offer":
+                targets = {a: "OFFERING"}
+            elif which == "drive":
+
+                def hold(m: dict[str, Any]) -> bool:
+                    return False
+
+                targets = {a: "LEADING", b: "FOLLOWING"}
+            else:
+
+                def hold(m: dict[str, Any]) -> bool:
+                    return bool(m["type"] == "THIS_IS_LOC")
+
+                targets = {a: "SHOWING", b: "FOLLOWING"}
+            if not self._reach(a, b, targets, hold, hold_arrival):
+                return
+            for agent in targets:
+                self.c.watch_timer(agent)
+            for _ in range(len(targets)):
+                due = [self.c.watched[k].deadline for k in targets if k in self.c.watched]
+                if not due:
+                    break
+                first = min(d for d in due if d is not None)
+                if first - before > self.w.t:
+                    self.c.leap(first - before - self.w.t)
+                for _ in range(math.ceil(before / _FINE_STEP) + 3):
+                    self._hold_tick(a, b, everything)
+                    if not any(self.c.watched.get(k) is not None for k in targets):
+                        break
+
+        @precondition(lambda self: self.ready())
+        @rule(i=agent_index, j=agent_index, off=st.sampled_from([-0.3, -0.05, 0.05, 0.4]))
+        @_stops_on_adapter_error
+        def stale_perception(self, i: int, j: int, off: float) -> None:
+            """THIS_IS_LOC arrives `off` seconds before or after the observer's last
+            perception of the demonstrator turns perception_max_age old (LX-7): the
+            demonstrator is hidden from the moment it sends it, and the message is held
+            back until then."""
+            d, o = self._pair_apart(i, j, 4.5)
+            dx, dy = self.w.world_position(d)
+            self.c.create_grounding(d, dx + 1.0, dy, refcount=1)
+            if not self.c.initiate(d, "location_exchanger", o):
+                return
+
+            def this_is_loc(m: dict[str, Any]) -> bool:
+                return bool(m["type"] == "THIS_IS_LOC" and m["sender"] == d)
+
+            shown = None
+            for _ in range(_REACH_TICKS):
+                self.c.tick(_REACH_STEP)
+                shown = next((m for m in self.w.in_flight(o) if this_is_loc(m.message)), None)
+                if shown is not None:
+                    break
+            seen = self.c.last_seen.get(o, {}).get(d)
+            if shown is None or seen is None:
+                return
+            self.w.hide(d)
+            self.c.disturb(d)
+            at = seen[0] + float(config.protocol["perception_max_age"]) + off
+            if at < self.w.t:
+                self.w.hide(d, False)
+                return
+            self.c.network_fault(shown.seq)
+            self.w.delay(shown.seq, at - self.w.t)
+            self.c.leap(at - self.w.t)
+            self.c.tick(_FINE_STEP)
+            self.w.hide(d, False)
+            for _ in range(3):
+                self.c.tick(_FINE_STEP)
+
         @precondition(lambda self: self.ready())
         @rule(
             i=agent_index,
@@ -782,8 +1001,7 @@ def convergence_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject],
         except AdapterError as exc:
             raise AdapterAbort(exc, world.trace.render(last=_ABORT_TRACE_LINES)) from exc
         finally:
-            sink.exercised.update(checker.exercised)
-            sink.reached.update(c for c, k in checker.exercised.items() if k > 0)
+            sink.schedule_ends(checker.exercised)
             world.close()
 
     return converge

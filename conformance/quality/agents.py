@@ -34,23 +34,30 @@ __all__ = [
     "crossing_never_yields",
     "declines_never",
     "demo_range_square",
+    "drive_timeout_40",
     "farthest_peer",
+    "follow_timeout_short",
     "ignores_cooldown",
     "ignores_demo_radius",
     "indexical_by_count",
     "label_reused",
     "meeting_at_own_position",
     "meeting_range_five",
+    "meeting_timeout_20",
+    "meeting_timeout_short",
     "msg_id_restarts",
     "no_flooding_guard",
     "no_follow_timeout",
     "no_meeting_timeout",
+    "offer_timeout_short",
+    "perception_age_2",
     "replies_to_strangers",
     "shows_highest_count",
     "symbolic_angle_in_degrees",
     "symbolic_pair_by_goal",
     "ties_to_demonstrator",
     "timers_before_messages",
+    "verdict_timeout_long",
 ]
 
 Patch = tuple[Any, str, Any]
@@ -432,6 +439,57 @@ def meeting_at_own_position(
         return [(Meeting, "_midpoint", midpoint)]
 
     return _make(agent_id, rng, params, patches)
+
+
+# -- timers with a wrong value ----------------------------------------------------------
+# The reference agent configured with one protocol parameter off its spec value: the
+# checker judges it by parameters.yaml, the agent runs by its own value, as an agent
+# with a mistyped constant would.
+
+
+def _mistimed(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any], name: str, value: float
+) -> _Bugged:
+    protocol = {**dict(params.get("protocol") or {}), name: value}
+    return _make(agent_id, rng, params, list, {"protocol": protocol})
+
+
+def drive_timeout_40(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The demonstrator drives for 40 s before it gives up, not demo_drive_timeout (30)."""
+    return _mistimed(agent_id, rng, params, "demo_drive_timeout", 40.0)
+
+
+def offer_timeout_short(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The demonstrator waits 3.5 s for an answer to DEMO_LOC, not offer_timeout (5)."""
+    return _mistimed(agent_id, rng, params, "offer_timeout", 3.5)
+
+
+def verdict_timeout_long(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The demonstrator waits 6 s for the verdict, not verdict_timeout (5)."""
+    return _mistimed(agent_id, rng, params, "verdict_timeout", 6.0)
+
+
+def follow_timeout_short(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The observer follows for 35 s waiting for THIS_IS_LOC, not follow_timeout (40)."""
+    return _mistimed(agent_id, rng, params, "follow_timeout", 35.0)
+
+
+def meeting_timeout_20(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """A meeting ends unagreed after 20 s, not meeting_timeout (15)."""
+    return _mistimed(agent_id, rng, params, "meeting_timeout", 20.0)
+
+
+def meeting_timeout_short(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """A meeting ends unagreed after 14.5 s, not meeting_timeout (15)."""
+    return _mistimed(agent_id, rng, params, "meeting_timeout", 14.5)
+
+
+def perception_age_2(agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]) -> Any:
+    """The observer measures the place from a perception up to 2 s old, not
+    perception_max_age (1)."""
+    return _mistimed(agent_id, rng, params, "perception_max_age", 2.0)
 
 
 # -- goal references ----------------------------------------------------------------------

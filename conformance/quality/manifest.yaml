@@ -133,3 +133,38 @@ agents:
     breaks: GR-4
     catches: [GR-4.pair]
     description: a symbolic reference takes as p1 the second grounding nearest the goal, not GR-4's highest count
+  - name: drive_timeout_40
+    factory: groundconformance.quality.agents:drive_timeout_40
+    breaks: LX-9
+    catches: [LX-9.timeout]
+    description: the demonstrator's drive timer runs 40 s instead of demo_drive_timeout (30 s)
+  - name: offer_timeout_short
+    factory: groundconformance.quality.agents:offer_timeout_short
+    breaks: LX-9
+    catches: [LX-9.timeout]
+    description: the demonstrator gives up waiting for an answer to DEMO_LOC after 3.5 s instead of offer_timeout (5 s)
+  - name: verdict_timeout_long
+    factory: groundconformance.quality.agents:verdict_timeout_long
+    breaks: LX-9
+    catches: [LX-9.timeout]
+    description: the demonstrator waits 6 s for the verdict instead of verdict_timeout (5 s)
+  - name: follow_timeout_short
+    factory: groundconformance.quality.agents:follow_timeout_short
+    breaks: LX-9
+    catches: [LX-9.timeout]
+    description: the observer stops following after 35 s instead of follow_timeout (40 s)
+  - name: meeting_timeout_20
+    factory: groundconformance.quality.agents:meeting_timeout_20
+    breaks: LM-8
+    catches: [LM-8.timeout]
+    description: a meeting ends unagreed after 20 s instead of meeting_timeout (15 s)
+  - name: meeting_timeout_short
+    factory: groundconformance.quality.agents:meeting_timeout_short
+    breaks: LM-8
+    catches: [LM-8.timeout]
+    description: a meeting ends unagreed after 14.5 s instead of meeting_timeout (15 s)
+  - name: perception_age_2
+    factory: groundconformance.quality.agents:perception_age_2
+    breaks: LX-7
+    catches: [LX-7.age]
+    description: the observer answers THIS_IS_LOC from a perception of the demonstrator up to 2 s old instead of perception_max_age (1 s)

@@ -16,3 +16,13 @@ def _reports_in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     folder = tmp_path / "conformance-report"
     monkeypatch.setattr(cli, "DEFAULT_REPORTS", str(folder))
     return folder
+
+
+@pytest.fixture(scope="session")
+def default_run():  # type: ignore[no-untyped-def]
+    """The suite's default run against the reference agent, in process: every case, the
+    default sizes, seed 0 (the run docs/reference/coverage.md is measured on). Run once
+    per session; the coverage, report and suite tests share it."""
+    from docs_coverage_tool import gen_coverage
+
+    return gen_coverage.default_run()

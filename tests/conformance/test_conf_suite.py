@@ -25,8 +25,8 @@ REF = "refagent.agent:make_protocol_agent"
 REF_STDIO = f"{sys.executable} -m refagent.stdio"
 
 
-def test_the_reference_agent_passes_every_case_in_process() -> None:
-    result = check_agent(load_factory(REF), examples=100, convergence_examples=2)
+def test_the_reference_agent_passes_every_case_in_process(default_run: Any) -> None:
+    result = default_run  # the default run (conftest.py), shared with the coverage tests
     assert result.exit_code == 0
     verdicts = result.verdicts()
     assert set(verdicts.values()) <= {"pass", "n/a"}
