@@ -19,7 +19,7 @@ from __future__ import annotations
 import functools
 import re
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +33,7 @@ __all__ = [
     "Clause",
     "Obligation",
     "clause_link",
+    "coverage_page",
     "coverage_problems",
     "coverage_rows",
     "load_obligations",
@@ -165,13 +166,6 @@ def clause_link(clause: str, base: str = DOCS_URL) -> str:
     if clause.startswith("stdio"):
         return f"{base.rstrip('/')}/reference/port/#stdio-binding-ndjson"
     return clause_anchor(clause, base)
-
-
-@dataclass
-class _Row:
-    clause: Clause
-    cases: list[str] = field(default_factory=list)
-    schedules: int = 0
 
 
 def coverage_rows(

@@ -666,10 +666,26 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
         @rule(
             i=agent_index,
             j=agent_index,
-            which=st.sampled_from(["invite", "answer", "offer", "drive", "verdict"]),
+            which=st.sampled_from(["invite", "answer"]),
             before=st.sampled_from([0.2, 0.7]),
         )
         @_stops_on_adapter_error
+        def hold_meeting(self, i: int, j: int, which: str, before: float) -> None:
+            """`hold_back` for a meeting (LM-8)."""
+            self.hold_back(i, j, which, before)
+
+        @precondition(lambda self: self.ready())
+        @rule(
+            i=agent_index,
+            j=agent_index,
+            which=st.sampled_from(["offer", "drive", "verdict"]),
+            before=st.sampled_from([0.2, 0.7]),
+        )
+        @_stops_on_adapter_error
+        def hold_demonstration(self, i: int, j: int, which: str, before: float) -> None:
+            """`hold_back` for a demonstration (LX-9)."""
+            self.hold_back(i, j, which, before)
+
         def hold_back(self, i: int, j: int, which: str, before: float) -> None:
             """Hold a peer back so that a waiting state's timer is reached, and judge it
             on both sides (LM-8, LX-9): its invitation never arrives (`invite`, `offer`),

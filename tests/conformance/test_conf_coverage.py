@@ -178,3 +178,25 @@ def test_the_harness_drops_an_invalid_message_counts_it_and_carries_on() -> None
     checker.tick(0.1)  # and the run goes on: the other agent's message goes out
     assert [m.message["conv"] for m in world.in_flight()] == ["c2"]
     assert len(puppets[2].observations) == 2
+
+
+# -- gaps the table showed, closed ------------------------------------------------------
+
+
+def test_an_agent_drawing_its_randomness_elsewhere_fails_the_replay_of_a_schedule() -> None:
+    import random
+
+    reference = load_factory(REF)
+    system = random.SystemRandom()  # not the seed: hypothesis cannot make it repeat
+
+    def unseeded(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> Any:
+        return reference(agent_id, np.random.default_rng(system.randrange(2**31)), params)
+
+    kwargs: dict[str, Any] = {"cases": ["PORT-10.*"], "examples": 3, "convergence_examples": 0}
+    result = run_suite(in_process(unseeded), name="unseeded", **kwargs)
+    case = result.by_id("PORT-10.repeatable")
+    assert case.verdict == "fail" and case.failure is not None
+    assert "replayed with the same seeds went differently" in case.reason
+    assert "PORT-10" in case.failure.violations[0].detail
+    again = run_suite(in_process(reference), name="reference", **kwargs)
+    assert again.by_id("PORT-10.repeatable").verdict == "pass"
