@@ -396,16 +396,11 @@ class Checker:
 
     # -- stepping -----------------------------------------------------------------
 
-    def tick(self, dt: float, only: Sequence[int] | None = None) -> None:
-        """Deliver what is due, step every live agent (checking each), advance by dt.
-
-        With `only`, just those agents step; for the others the tick is a leap (their
-        next step sees the time jump, and their conversations count as disturbed)."""
+    def tick(self, dt: float) -> None:
+        """Deliver what is due, step every live agent (checking each), advance by dt."""
         self.world.deliver_due()
         for a in self.world.agent_ids:
-            if only is not None and a not in only:
-                self.disturb(a)
-            elif self.world.alive(a):
+            if self.world.alive(a):
                 self.step(a)
         self.world.advance(dt)
 

@@ -616,13 +616,13 @@ def chaos_machine(config: RunConfig, sink: Sink) -> type[RuleBasedStateMachine]:
         def _hold_tick(
             self, a: int, b: int, hold: Callable[[dict[str, Any]], bool], dt: float = _FINE_STEP
         ) -> None:
-            """Drop what `hold` picks of the messages between a and b, then tick `dt`,
-            stepping only a and b (the others are not part of it: for them it is a leap)."""
+            """Drop what `hold` picks of the messages between a and b, then tick `dt`
+            (every agent steps: the others go on with what they were doing)."""
             for item in self.w.in_flight():
                 if {item.sender, item.receiver} == {a, b} and hold(item.message):
                     self.c.network_fault(item.seq)
                     self.w.drop(item.seq)
-            self.c.tick(dt, only=(a, b))
+            self.c.tick(dt)
 
         def _reach(
             self,
