@@ -25,9 +25,10 @@ if NODE is None:
 
 ROOT = Path(__file__).resolve().parents[2]
 AGENT = "docs/examples/js/agent.mjs"
-# Fewer schedules than the suite's default (100) keep this test near 20 s on 2 cores
-# while every case is still exercised.
-EXAMPLES = "30"
+# Fewer schedules than the suite's default (100) keep this test short on 2 cores while
+# every case is still exercised (30 left LM-7.taken and CR-5.case2 unreached once the
+# timer schedules of issue 16 joined the scheduler's rules).
+EXAMPLES = "45"
 
 
 def exchange(lines: list[str]) -> tuple[list[dict[str, Any]], int]:
