@@ -160,7 +160,7 @@ def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None
             for kind in kinds:
                 episode(pick, kind, quiet, autonomous_ok, reached)
         finally:
-            sink.reached.update(reached)
+            sink.schedule_reached(reached)  # its cases, and the clauses they check
 
     def episode(
         pick: _Picker, kind: str, quiet: dict[str, Any], autonomous_ok: bool, reached: set[str]

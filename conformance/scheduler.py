@@ -115,8 +115,11 @@ class Sink:
 
     def schedule_ends(self, exercised: Mapping[str, int]) -> None:
         """Count what one schedule reached: its cases, and the clauses they check."""
-        hit = [c for c, k in exercised.items() if k > 0]
         self.exercised.update(exercised)
+        self.schedule_reached({c for c, k in exercised.items() if k > 0})
+
+    def schedule_reached(self, hit: set[str]) -> None:
+        """Count the cases one schedule reached, and the clauses they check."""
         self.reached.update(hit)
         mine = [c for c in hit if c in CASES and (self.selected is None or c in self.selected)]
         self.clauses.update({clause for c in mine for clause in CASES[c].clauses})
