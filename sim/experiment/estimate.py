@@ -35,13 +35,16 @@ the sum over its trials of set-up (per robot, measured) plus iterations x the mo
 cost of an iteration. The interval is a bootstrap: the sampled iterations of each trial
 are resampled, the fits redone and the total recomputed, 2000 times.
 
-What it does not see: the first K iterations stand for all of a trial's iterations
-(later ones may be shorter, once maps and groundings carry over, or dearer, with larger
-maps; in one 16-robot trial in the 11 x 11 m office, iterations 4 to 12 took 0.43 times
-the wall time of the first 3 on average, so the estimate can be high by up to about
-twice where that holds), and CPU time on a busy machine is somewhat inflated by the other processes
-sharing its caches (the machine's load is printed beside the estimate). Times are CPU
-seconds of this process, which other processes' load inflates far less than wall time.
+What it does not see: without ``--calibrate``, the first K iterations stand for all of a
+trial's iterations (later ones may be shorter, once maps and groundings carry over, or
+dearer, with larger maps; in one 16-robot trial in the 11 x 11 m office, iterations 4 to
+12 took 0.43 times the wall time of the first 3 on average). With it, the iterations
+after the first K are priced by how they declined in finished runs (``decline``), one
+curve pooled over all their trials. Either way, CPU time on a busy machine is inflated
+by the other processes sharing its cores and caches (the machine's load when the sample
+was timed is printed beside the estimate): the same estimator gave 88.7 core-hours for
+``paper`` on one day and 118.3 at load 10 on another. Times are CPU seconds of this
+process, which other processes' load inflates far less than wall time.
 
 The wall time on N cores is the runner's own schedule replayed on the modelled trial
 costs: largest teams first, each trial to the core free first.
