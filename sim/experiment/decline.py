@@ -49,7 +49,7 @@ class Decline:
         iterations. Raises StoreError for a directory that holds no run."""
         curves: dict[str, np.ndarray] = {}
         for run_dir in run_dirs:
-            run_dir = Path(run_dir)
+            run_dir = Path(run_dir).resolve()  # one name per run, however it was spelt
             with ResultStore(run_dir / "results.sqlite") as store:
                 rows = store.rows("robot_iterations")
             stays: dict[str, dict[int, list[float]]] = {}
@@ -67,7 +67,7 @@ class Decline:
     def without(self, run_dir: str | Path, trial_id: str) -> Decline:
         """The decline with one trial left out (to check a trial against a curve it
         did not help to make)."""
-        key = f"{Path(run_dir)}:{trial_id}"
+        key = f"{Path(run_dir).resolve()}:{trial_id}"
         return Decline(self.k, {n: c for n, c in self.curves.items() if n != key})
 
     def curve(self, n: int) -> np.ndarray:

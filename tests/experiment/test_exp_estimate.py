@@ -241,3 +241,16 @@ def test_calibrate_needs_a_run_with_more_iterations_than_the_timed_ones(
     assert "has more than 1 iterations to calibrate with" in capsys.readouterr().err
     assert main([str(spec_path), "--calibrate", str(tmp_path / "nothing")]) == 2
     assert "no results database here" in capsys.readouterr().err
+
+
+def test_a_trial_is_left_out_of_its_own_decline_however_its_run_is_named(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from groundsim.experiment.decline import Decline
+
+    spec_path = write_tiny(tmp_path, iterations=30)
+    _store_with_stays(tmp_path / "run", spec_path, {i: [10.0, 10.0] for i in range(8)})
+    monkeypatch.chdir(tmp_path)
+    decline = Decline.from_runs(["./run"], 3)
+    trial_id = load_spec(spec_path).trials()[1].trial_id
+    assert decline.without(tmp_path / "run", trial_id).trials == 0
