@@ -10,11 +10,11 @@ When the estimate is calibrated (``--calibrate``, module ``decline``) on the sam
 each trial is priced by the decline of the other calibration trials, so that no trial
 checks a curve it helped to make.
 
-What agreement means here: the measured total within the interval, or within a
-stated factor of the prediction. The interval covers only the noise of the timed
-sample; a trial's own randomness (how long its robots take to find the goals) adds
-spread the interval does not hold, so a small slice can miss the interval while the
-model is right. The per-trial ratios show where the model is off.
+Agreement here means the measured total inside the interval, which the output says.
+The interval covers only the noise of the timed sample; a trial's own randomness (how
+long its robots take to find the goals) adds spread the interval does not hold, so a
+small slice can miss the interval while the model is right. The per-trial ratios show
+where the model is off.
 """
 
 from __future__ import annotations
