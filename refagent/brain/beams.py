@@ -141,7 +141,8 @@ def _disk(sub_i: int, sub_j: int, resolution: float, reach: float) -> _Disk:
     dist = np.hypot(dx, dy)
     inside = dist <= reach + margin
     order = np.argsort(dist[inside], kind="stable")
-    di, dj, dx, dy, dist = (a[inside][order] for a in (di, dj, dx, dy, dist))
+    di, dj = di[inside][order], dj[inside][order]
+    dx, dy, dist = dx[inside][order], dy[inside][order], dist[inside][order]
     # a cell of the true cone is at most half a bin plus the apex error's angle further
     # off the quantised axis; cells nearer than the apex error may lie in any direction
     slack = math.pi / ANGLE_BINS + np.arcsin(np.minimum(1.0, margin / np.maximum(dist, 1e-12)))

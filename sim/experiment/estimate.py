@@ -72,7 +72,10 @@ from .decline import Decline
 from .spec import Cell, ExperimentSpec, SpecError, TrialKey, load_spec
 from .trial import TrialRun, TrialTask
 
-__all__ = ["Estimate", "Sample", "estimate", "fit", "main", "sample_cells", "time_sample"]
+__all__ = [
+    "Estimate", "Sample", "estimate", "factors", "fit", "levels_of", "main", "sample_cells",
+    "time_sample",
+]  # fmt: skip
 
 _BOOTSTRAP = 2000
 
@@ -84,7 +87,7 @@ def _arm(cell: Cell) -> tuple[str, ...]:
         cell.strategy, cell.reference)  # fmt: skip
 
 
-def _factors(cell: Cell) -> tuple[object, ...]:
+def factors(cell: Cell) -> tuple[object, ...]:
     """The factors of the model, in order: team size, arena, layout, arm."""
     return (cell.team_size, cell.arena, cell.layout, _arm(cell))
 
@@ -103,14 +106,14 @@ def sample_cells(spec: ExperimentSpec) -> list[TrialKey]:
 
     def take(cell: Cell) -> None:
         picked.append(cell)
-        for f, value in enumerate(_factors(cell)[:-1]):
+        for f, value in enumerate(factors(cell)[:-1]):
             pairs[f, value, _arm(cell)] += 1
 
     def spread(cell: Cell) -> tuple[int, int]:
         """How often the cell's arm was taken with its team size, arena and layout, and
         in all: the least first, so that arms do not follow the other factors."""
         arm = _arm(cell)
-        with_levels = sum(pairs[f, v, arm] for f, v in enumerate(_factors(cell)[:-1]))
+        with_levels = sum(pairs[f, v, arm] for f, v in enumerate(factors(cell)[:-1]))
         return (with_levels, sum(1 for p in picked if _arm(p) == arm))
 
     for configuration in sorted(by_configuration):
@@ -120,7 +123,7 @@ def sample_cells(spec: ExperimentSpec) -> list[TrialKey]:
         if all(_arm(p) != _arm(cell) for p in picked):
             take(min((c for c in cells if _arm(c) == _arm(cell)), key=lambda c: (*spread(c), c)))
     # then cells until every effect can be told apart from the others (full rank)
-    levels = _levels(cells)
+    levels = levels_of(cells)
     while np.linalg.matrix_rank(_design(levels, picked)) < len(_design_row(levels, cells[0])):
         rank = np.linalg.matrix_rank(_design(levels, picked))
         take(next(c for c in cells if c not in picked
@@ -200,10 +203,15 @@ class Fit:
         return (self.setup_per_robot * cell.team_size
                 + iterations * self.iteration_cost(cell) * decline)  # fmt: skip
 
+    def cost_of(self, trials: Sequence[tuple[Cell, int, float]]) -> float:
+        """Modelled CPU seconds of ``trials``: (cell, iterations, decline factor) each."""
+        return sum(self.trial_cost(c, n, x) for c, n, x in trials)
 
-def _levels(cells: Sequence[Cell]) -> tuple[tuple[object, ...], ...]:
+
+def levels_of(cells: Sequence[Cell]) -> tuple[tuple[object, ...], ...]:
+    """The levels of every factor that ``cells`` take, in a fixed order."""
     return tuple(
-        tuple(sorted({_factors(c)[f] for c in cells}, key=repr)) for f in range(len(FACTOR_NAMES))
+        tuple(sorted({factors(c)[f] for c in cells}, key=repr)) for f in range(len(FACTOR_NAMES))
     )
 
 
@@ -214,7 +222,7 @@ def _design(levels: tuple[tuple[object, ...], ...], cells: Sequence[Cell]) -> np
 def _design_row(levels: tuple[tuple[object, ...], ...], cell: Cell) -> np.ndarray:
     """Intercept, then one indicator per level of each factor but its first."""
     values = [1.0]
-    for f, value in enumerate(_factors(cell)):
+    for f, value in enumerate(factors(cell)):
         values.extend(1.0 if value == level else 0.0 for level in levels[f][1:])
     return np.array(values)
 
@@ -264,12 +272,9 @@ class Estimate:
         """CPU seconds of ``trials`` (cell, iterations, decline factor) by the model,
         with the 95 % interval of the bootstrap."""
 
-        def total(f: Fit) -> float:
-            return sum(f.trial_cost(c, n, x) for c, n, x in trials)
-
-        totals = [total(f) for f in self.resampled]
+        totals = [f.cost_of(trials) for f in self.resampled]
         low, high = np.percentile(totals, [2.5, 97.5]) if totals else (math.nan, math.nan)
-        return total(self.fit), float(low), float(high)
+        return self.fit.cost_of(trials), float(low), float(high)
 
     def wall_hours(self, spec: ExperimentSpec, cores: int) -> float:
         """Hours on ``cores`` cores, by the runner's schedule (largest teams first)."""
@@ -289,8 +294,8 @@ def estimate(
     decline = decline if decline is not None else Decline(1)
     factor = decline.mean_factor(spec.iterations)
     cells = sorted(set(spec.cells))
-    levels = _levels(cells)
-    sampled = _levels([s.key.cell for s in samples])
+    levels = levels_of(cells)
+    sampled = levels_of([s.key.cell for s in samples])
     missing = [
         f"{FACTOR_NAMES[f]} {value!r}"
         for f in range(len(FACTOR_NAMES))
@@ -303,10 +308,11 @@ def estimate(
     if np.linalg.matrix_rank(x) < x.shape[1]:
         raise ValueError("the sample cannot tell the effects of team size, arena, layout and "
                          "arm apart (use sample_cells)")  # fmt: skip
-    per_cell = len(spec.seeds)
+    # every cell runs once per seed, so the grid's trials are the cells, each len(seeds) times
+    grid = [(c, spec.iterations, factor) for c in cells]
 
     def total(model: Fit) -> float:
-        return per_cell * sum(model.trial_cost(c, spec.iterations, factor) for c in cells)
+        return len(spec.seeds) * model.cost_of(grid)
 
     model = fit(samples, levels)
     rng = np.random.default_rng(seed)

@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from .estimate import Estimate, _factors, _levels
+from .estimate import Estimate, factors, levels_of
 from .spec import Cell, ExperimentSpec
 from .store import ResultStore
 
@@ -66,7 +66,7 @@ def compare_with_run(
     Raises StoreError for a directory that holds no run, ValueError when no stored
     trial can be compared."""
     run_dir = Path(run_dir)
-    levels = _levels(sorted(set(spec.cells)))
+    levels = levels_of(sorted(set(spec.cells)))
     with ResultStore(run_dir / "results.sqlite") as store:
         meta = store.meta()
         rows = store.rows("trials")
@@ -77,7 +77,7 @@ def compare_with_run(
     skipped: dict[str, str] = {}
     for row in rows:
         cell = Cell.from_key(row["cell"])
-        unknown = [str(v) for f, v in enumerate(_factors(cell)) if v not in levels[f]]
+        unknown = [str(v) for f, v in enumerate(factors(cell)) if v not in levels[f]]
         if unknown:
             skipped[row["trial_id"]] = f"not in {spec.name}'s model ({', '.join(unknown)})"
         elif row.get("cpu_seconds") is None:
