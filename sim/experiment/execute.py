@@ -418,7 +418,8 @@ def _drive(
         """The trial's task, with its latest checkpoint."""
         return dataclasses.replace(tasks[key.trial_id], resume=latest.get(key.trial_id))
 
-    tally = Tally(summary.total, spec.iterations, summary.already_done)
+    tally = Tally(summary.total, spec.iterations, summary.already_done,
+                  robots={k.trial_id: k.cell.team_size for k in pending})  # fmt: skip
     tally.running.update({tid: c.iterations for tid, c in latest.items()})
     running: dict[str, tuple[TrialKey, Handle]] = {
         k.trial_id: (k, backend.submit(task_of(k))) for k in pending
@@ -440,15 +441,14 @@ def _drive(
                 except Exception as exc:
                     store.write_failure(trial_id, "".join(traceback.format_exception(exc)))
                     summary.failed.append(trial_id)
-                    tally.failed += 1
+                    tally.finish(trial_id, stored=False)
                     console.print(f"[red]trial {trial_id} failed[/red]: {exc!r}")
                 else:
                     store.write_trial(result)  # deletes its checkpoint in the same commit
                     latest.pop(trial_id, None)
                     backend.forget(trial_id)
                     summary.ran += 1
-                    tally.stored += 1
-                tally.running.pop(trial_id, None)
+                    tally.finish(trial_id, stored=True)
                 display.finished(trial_id)
             if broken:
                 if not backend.recover():

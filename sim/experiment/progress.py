@@ -11,8 +11,14 @@ displays read it:
   would draw nothing until the end, so it prints one plain line at most every
   ``every`` seconds (and a last one when the run ends), e.g.
   ``progress: 1210 of 91200 iterations, 3 of 456 trials stored, 0 failed, 2 running;
-  elapsed 0:12:34, eta 3:21:07``. The ETA is the iterations left over the rate of
-  iterations done in this session so far.
+  elapsed 0:12:34, eta 3:21:07``.
+
+Both show the same ETA: the work left over the rate of work done in this session so far,
+where an iteration's work is its team size. The cost of an iteration grows with the
+robots in it, about in proportion (the paper grid's estimate: 5.1, 4.1, 4.2 and 4.9
+core-hours per robot of team size for teams of 2, 4, 8 and 16), and a run starts its
+largest teams first, so counting plain iterations would promise the end too late while
+the big trials run and too early once only small ones seem to be left.
 """
 
 from __future__ import annotations
@@ -30,7 +36,6 @@ from rich.progress import (
     TaskID,
     TextColumn,
     TimeElapsedColumn,
-    TimeRemainingColumn,
 )
 
 __all__ = ["PROGRESS_EVERY", "BarDisplay", "Display", "LineDisplay", "Tally", "make_display"]
@@ -50,12 +55,30 @@ class Tally:
     running: dict[str, int] = field(default_factory=dict)
     started: float = field(default_factory=time.monotonic)
     ran: int = 0
-    """Iterations run in this session (of failed trials too): the rate of the ETA."""
+    """Iterations run in this session (of failed trials too)."""
+    robots: dict[str, int] = field(default_factory=dict)
+    """The team size of every trial left to run when the run began, which weighs its
+    iterations in the ETA; without it every iteration weighs the same."""
+    work_ran: int = 0
+    """Robot-iterations run in this session: the rate of the ETA."""
+    closed: set[str] = field(default_factory=set)
+    """Trials stored or failed in this session."""
 
     def report(self, trial_id: str, done: int) -> None:
         """A trial reports ``done`` iterations (after one more, or on resuming)."""
-        self.ran += max(0, done - self.running.get(trial_id, 0))
+        ran = max(0, done - self.running.get(trial_id, 0))
+        self.ran += ran
+        self.work_ran += ran * self.robots.get(trial_id, 1)
         self.running[trial_id] = done
+
+    def finish(self, trial_id: str, stored: bool) -> None:
+        """A trial ended: its results stored, or failed (it waits for the next run)."""
+        if stored:
+            self.stored += 1
+        else:
+            self.failed += 1
+        self.running.pop(trial_id, None)
+        self.closed.add(trial_id)
 
     @property
     def total_iterations(self) -> int:
@@ -71,12 +94,24 @@ class Tally:
         open_trials = self.total_trials - self.stored - self.failed
         return max(0, open_trials * self.iterations - sum(self.running.values()))
 
+    @property
+    def left_work(self) -> int:
+        """Robot-iterations still to run in this session (iterations, without ``robots``)."""
+        if not self.robots:
+            return self.left_iterations
+        return sum(
+            robots * max(0, self.iterations - self.running.get(trial_id, 0))
+            for trial_id, robots in self.robots.items()
+            if trial_id not in self.closed
+        )
+
     def eta(self, now: float | None = None) -> float | None:
         """Seconds left at this session's rate so far; None before any iteration."""
         elapsed = (now if now is not None else time.monotonic()) - self.started
-        if self.ran <= 0 or elapsed <= 0:
+        done = self.work_ran if self.robots else self.ran
+        if done <= 0 or elapsed <= 0:
             return None
-        return self.left_iterations * elapsed / self.ran
+        return self.left_work * elapsed / done
 
     def line(self, now: float | None = None) -> str:
         now = now if now is not None else time.monotonic()
@@ -116,8 +151,8 @@ class BarDisplay:
             BarColumn(),
             MofNCompleteColumn(),
             TimeElapsedColumn(),
-            TextColumn("eta"),
-            TimeRemainingColumn(),
+            # the tally's ETA, weighted by team size (rich's own counts plain iterations)
+            TextColumn("{task.fields[eta]}"),
             console=console,
             disable=not enabled,
             transient=False,
@@ -126,8 +161,13 @@ class BarDisplay:
         self._stored_at_start = tally.stored
         pending = tally.total_trials - tally.stored
         self._grid = self.progress.add_task(
-            self._label(), total=pending * tally.iterations, completed=self._completed()
-        )
+            self._label(), total=pending * tally.iterations, completed=self._completed(),
+            eta=self._eta(),
+        )  # fmt: skip
+
+    def _eta(self) -> str:
+        eta = self.tally.eta()
+        return f"eta {_clock(eta)}" if eta is not None else "eta unknown"
 
     def _label(self) -> str:
         return f"grid ({self.tally.stored} of {self.tally.total_trials} trials stored)"
@@ -146,7 +186,7 @@ class BarDisplay:
     def update(self, trial_id: str) -> None:
         if trial_id not in self._bars:
             self._bars[trial_id] = self.progress.add_task(
-                f"  {trial_id}", total=self.tally.iterations
+                f"  {trial_id}", total=self.tally.iterations, eta=""
             )
         self.progress.update(self._bars[trial_id], completed=self.tally.running[trial_id])
         self._refresh()
@@ -157,10 +197,11 @@ class BarDisplay:
         self._refresh()
 
     def _refresh(self) -> None:
-        self.progress.update(self._grid, completed=self._completed(), description=self._label())
+        self.progress.update(self._grid, completed=self._completed(), description=self._label(),
+                             eta=self._eta())  # fmt: skip
 
     def tick(self) -> None:
-        pass
+        self.progress.update(self._grid, eta=self._eta())
 
 
 class LineDisplay:

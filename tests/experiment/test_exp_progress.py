@@ -52,6 +52,23 @@ def test_the_tally_counts_resumed_iterations_and_estimates_from_this_session() -
     )
 
 
+def test_the_eta_weighs_an_iteration_by_its_team_size() -> None:
+    # a 2-robot trial ran 5 iterations in 50 s, 5 s a robot-iteration; the 16-robot
+    # trial, all of it still to run, will cost 8 times as much per iteration
+    tally = Tally(total_trials=2, iterations=10, stored=0, started=0.0,
+                  robots={"big": 16, "small": 2})  # fmt: skip
+    for done in range(1, 6):
+        tally.report("small", done)
+    assert tally.left_work == 16 * 10 + 2 * 5
+    assert tally.eta(now=50.0) == pytest.approx(170 * 5.0)
+    tally.report("big", 4)
+    tally.finish("small", stored=False)  # failed: it leaves the work of this run
+    assert (tally.failed, tally.stored, tally.left_work) == (1, 0, 16 * 6)
+    tally.finish("big", stored=True)
+    assert (tally.stored, tally.left_work, tally.running) == (1, 0, {})
+    assert tally.eta(now=100.0) == 0.0
+
+
 @pytest.mark.parametrize("every", ["0", "-5", "nan", "inf"])
 def test_a_bad_progress_interval_is_a_usage_error(
     every: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
