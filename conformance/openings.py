@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from groundconformance.monitor import Hypothesis
@@ -56,6 +57,20 @@ _SHARING = ("LOC_LABELLED", "LOC_OVERRIDE")
 
 def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+@dataclass(frozen=True)
+class _Seen:
+    """What agent `agent` knew at the step it opened a conversation: its pose and the
+    peers it perceived (its frame), its groundings and the monitor's hypotheses before
+    the step, and whether a message came in at that step."""
+
+    agent: int
+    pose: tuple[float, float]
+    peers: Mapping[int, tuple[float, float]]
+    kb: Sequence[Mapping[str, Any]]
+    hyps: list[Hypothesis]
+    had_inbox: bool
 
 
 class OpeningChecks:
@@ -105,6 +120,7 @@ class OpeningChecks:
                 self._shared.add(frozenset((a, int(m["sender"]))))
         pose = (float(obs["pose"]["x"]), float(obs["pose"]["y"]))
         peers = {int(p["id"]): (float(p["x"]), float(p["y"])) for p in obs["peers"]}
+        seen = _Seen(a, pose, peers, kb, hyps, bool(inbox))
         for m in sent:
             kind = m["type"]
             receiver = m["receiver"]
@@ -119,7 +135,7 @@ class OpeningChecks:
                 self._judge_offer(a, m, pose, kb)
             if pending == (protocol, receiver):
                 continue  # asked for: the peer need not be in range (PORT-11)
-            self._judge_autonomous(a, protocol, receiver, pose, peers, kb, hyps, bool(inbox))
+            self._judge_autonomous(seen, protocol, receiver)
 
     # -- the demonstrated grounding (LX-1) -----------------------------------------------
 
@@ -209,17 +225,8 @@ class OpeningChecks:
 
     # -- autonomous openings (LM-1, LX-1, AG-14) ------------------------------------------
 
-    def _judge_autonomous(
-        self,
-        a: int,
-        protocol: str,
-        peer: int,
-        pose: tuple[float, float],
-        peers: Mapping[int, tuple[float, float]],
-        kb: Sequence[Mapping[str, Any]],
-        hyps: list[Hypothesis],
-        had_inbox: bool,
-    ) -> None:
+    def _judge_autonomous(self, seen: _Seen, protocol: str, peer: int) -> None:
+        a, pose, peers, kb = seen.agent, seen.pose, seen.peers, seen.kb
         c = self.checker
         world = c.world
         tol = c.tolerance
@@ -258,41 +265,26 @@ class OpeningChecks:
                     f"A{a} invited A{peer} on its own although it holds label {label} "
                     f"{dd:.2f} m from the meeting place (within epsilon {epsilon:g} m)",
                 )
-            self._judge_lm1_demo(a, peer, pose, peers, kb, hyps, had_inbox)
-        self._judge_nearest(a, protocol, peer, pose, peers, kb, hyps)
+            self._judge_lm1_demo(seen, peer)
+        self._judge_nearest(seen, protocol, peer)
 
-    def _lx1_holds(
-        self,
-        a: int,
-        peer: int,
-        pose: tuple[float, float],
-        peers: Mapping[int, tuple[float, float]],
-        kb: Sequence[Mapping[str, Any]],
-    ) -> bool:
+    def _lx1_holds(self, seen: _Seen, peer: int) -> bool:
         """Whether LX-1 surely holds for `peer`, with the tolerance to spare."""
         tol = self.checker.tolerance
-        if frozenset((a, peer)) in self._shared:
+        if frozenset((seen.agent, peer)) in self._shared:
             return False
-        if _dist(peers[peer], pose) > self._param("demo_range") - tol:
+        if _dist(seen.peers[peer], seen.pose) > self._param("demo_range") - tol:
             return False
-        return bool(self._candidates(pose, kb, -tol))
+        return bool(self._candidates(seen.pose, seen.kb, -tol))
 
-    def _judge_lm1_demo(
-        self,
-        a: int,
-        peer: int,
-        pose: tuple[float, float],
-        peers: Mapping[int, tuple[float, float]],
-        kb: Sequence[Mapping[str, Any]],
-        hyps: list[Hypothesis],
-        had_inbox: bool,
-    ) -> None:
+    def _judge_lm1_demo(self, seen: _Seen, peer: int) -> None:
+        a = seen.agent
         c = self.checker
         t = c.world.t
-        if had_inbox or any(t < h.backoff_until("location_exchanger") for h in hyps):
+        if seen.had_inbox or any(t < h.backoff_until("location_exchanger") for h in seen.hyps):
             return  # a refusal may have come in this step, or it backs off from offers
         c.exercise("LM-1.demo")
-        if self._lx1_holds(a, peer, pose, peers, kb):
+        if self._lx1_holds(seen, peer):
             c.violation(
                 "LM-1.demo",
                 a,
@@ -302,16 +294,8 @@ class OpeningChecks:
                 f"demo_range): LM-1 then asks for the demonstration",
             )
 
-    def _judge_nearest(
-        self,
-        a: int,
-        protocol: str,
-        peer: int,
-        pose: tuple[float, float],
-        peers: Mapping[int, tuple[float, float]],
-        kb: Sequence[Mapping[str, Any]],
-        hyps: list[Hypothesis],
-    ) -> None:
+    def _judge_nearest(self, seen: _Seen, protocol: str, peer: int) -> None:
+        a, pose, peers, kb, hyps = seen.agent, seen.pose, seen.peers, seen.kb, seen.hyps
         c = self.checker
         tol = c.tolerance
         epsilon = self._param("epsilon")
