@@ -43,6 +43,7 @@ class ProtocolAgent:
     """
 
     name = "refagent.ProtocolAgent"
+    port_version = 2  # PORT-16: it answers the goal_understood hook (PORT-15)
 
     def __init__(
         self, agent_id: int, rng: np.random.Generator, params: Mapping[str, Any] | None = None
@@ -103,8 +104,8 @@ class ProtocolAgent:
         }
 
     def hook(self, request: Mapping[str, Any]) -> dict[str, Any]:
-        """A test hook (PORT-11, PORT-12). Raises ValueError for a request it cannot
-        honour."""
+        """A test hook (PORT-11, PORT-12, PORT-15). Raises ValueError for a request it
+        cannot honour."""
         return answer_hook(self.core, self.opening, request, self._begin_iteration)
 
     def _begin_iteration(self) -> None:

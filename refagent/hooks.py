@@ -1,5 +1,5 @@
-"""The test hooks of the agent port (PORT-11, PORT-12), answered the same way by every
-reference agent."""
+"""The test hooks of the agent port (PORT-11, PORT-12, PORT-15), answered the same way by
+every reference agent."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from .opening import OpeningPolicy
-from .protocol import ProtocolCore
+from .protocol import IndexicalRef, ProtocolCore
 
-__all__ = ["answer_hook"]
+__all__ = ["answer_hook", "goal_understood"]
 
 
 def answer_hook(
@@ -45,9 +45,23 @@ def answer_hook(
             raise ValueError("initiate: peer must be an agent id")
         return {"accepted": opening.request(core, protocol, peer)}
     if name == "begin_iteration":
+        core.forget_goal()
         begin_iteration()
         return {}
+    if name == "goal_understood":
+        return goal_understood(core)
     raise ValueError(f"unknown hook {name!r}")
+
+
+def goal_understood(core: ProtocolCore) -> dict[str, Any]:
+    """The result of the goal_understood hook (PORT-15): the latest goal reference the
+    agent understood in this task, its kind and the point it decoded to."""
+    heard = core.understood
+    if heard is None or heard.point is None:
+        return {"understood": False}
+    kind = "indexical" if isinstance(heard.ref, IndexicalRef) else "symbolic"
+    x, y = heard.point
+    return {"understood": True, "kind": kind, "point": {"x": x, "y": y}}
 
 
 def _number(request: Mapping[str, Any], key: str) -> float:

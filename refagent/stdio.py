@@ -3,7 +3,8 @@ binding): `python -m refagent.stdio` (or the console script `groundcomm-stdio-ag
 
 One JSON object per line in, exactly one per line out. Diagnostics go to stderr. The
 command takes no arguments but `--help` and `--version`, which print and exit without
-reading stdin. `reset` (PORT-14) replaces the agent by a new one, so that a host can
+reading stdin. The agent speaks port version 2 (PORT-16), or version 1 to a host that
+offers only that. `reset` (PORT-14) replaces the agent by a new one, so that a host can
 reuse the process.
 """
 
@@ -24,7 +25,21 @@ from .agent import ProtocolAgent
 
 __all__ = ["main", "serve"]
 
-PORT_VERSION = 1
+PORT_VERSIONS = (1, 2)
+"""The port versions this agent speaks (PORT-16); version 2 adds goal_understood."""
+
+
+def choose_port_version(frame: Mapping[str, Any]) -> int:
+    """The version to answer an `init` with (PORT-16): the highest of the host's
+    `port_versions` that this agent speaks (`port_version` alone when the frame has no
+    `port_versions`). ValueError when it speaks none of them."""
+    offered = frame.get("port_versions", [frame.get("port_version")])
+    if not isinstance(offered, list):
+        raise ValueError(f"port_versions must be a list, got {offered!r}")
+    usable = [v for v in offered if v in PORT_VERSIONS and not isinstance(v, bool)]
+    if not usable:
+        raise ValueError(f"none of the port versions {offered!r} is supported")
+    return int(max(usable))
 
 
 def _answer(out: IO[str], frame: Mapping[str, Any]) -> None:
@@ -40,6 +55,7 @@ def _no_constant(name: str) -> Any:
 def serve(inp: IO[str], out: IO[str], err: IO[str]) -> int:
     """Serve one agent session; returns the process exit status."""
     agent: ProtocolAgent | None = None
+    port_version = PORT_VERSIONS[0]
     for line in inp:
         if not line.strip():
             continue
@@ -53,8 +69,8 @@ def serve(inp: IO[str], out: IO[str], err: IO[str]) -> int:
             if kind in ("init", "reset"):
                 # reset (PORT-14) starts a new agent in this process: exactly what a new
                 # process given init would be, since the agent holds all its state.
-                if kind == "init" and frame.get("port_version") != PORT_VERSION:
-                    raise ValueError(f"port_version {frame.get('port_version')!r} is not supported")
+                if kind == "init":
+                    port_version = choose_port_version(frame)
                 if kind == "reset" and agent is None:
                     raise ValueError("reset before init")
                 agent = ProtocolAgent(
@@ -66,7 +82,7 @@ def serve(inp: IO[str], out: IO[str], err: IO[str]) -> int:
                     out,
                     {
                         "port": "ready",
-                        "port_version": PORT_VERSION,
+                        "port_version": port_version,  # a reset keeps init's
                         "name": agent.name,
                         "version": version(),
                     },
@@ -77,6 +93,8 @@ def serve(inp: IO[str], out: IO[str], err: IO[str]) -> int:
                 _answer(out, {"port": "action", "action": agent.step(frame["obs"])})
             elif kind == "hook":
                 request = {k: v for k, v in frame.items() if k != "port"}
+                if request.get("hook") == "goal_understood" and port_version < 2:
+                    raise ValueError("goal_understood is a hook of port version 2")
                 _answer(out, {"port": "hook_result", **agent.hook(request)})
             else:
                 raise ValueError(f"unknown frame {kind!r}")

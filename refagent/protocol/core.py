@@ -109,6 +109,8 @@ class ProtocolCore:
         self._next_msg_id = 0
         self._next_conv = 0
         self._out = CoreOutput()
+        self.understood: GoalHeard | None = None
+        """The latest goal reference understood in this task (GR-5, PORT-15)."""
 
     # ---- services for conversations (CoreServices) -------------------------------
     @property
@@ -321,9 +323,14 @@ class ProtocolCore:
         )
 
     def _hear_goal(self, message: Goal) -> None:
-        self.record(
-            GoalHeard(message.sender, message.ref, decode_reference(self.store, message.ref))
-        )
+        heard = GoalHeard(message.sender, message.ref, decode_reference(self.store, message.ref))
+        if heard.point is not None:  # one not understood changes nothing (GR-5)
+            self.understood = heard
+        self.record(heard)
+
+    def forget_goal(self) -> None:
+        """A new task begins (PORT-12): what the goal references said is forgotten."""
+        self.understood = None
 
     # ---- message numbering (MSG-4, MSG-5) ----------------------------------------
     def _advance(self, now: float) -> None:

@@ -90,11 +90,13 @@ def choose_reference(store: GroundingStore, goal: Point, kind: str) -> GoalRefer
 
 
 def decode_reference(store: GroundingStore, ref: GoalReference) -> Point | None:
-    """Where the reference points in this agent's frame, or None if not understood (GR-5)."""
+    """Where the reference points in this agent's frame, or None if not understood (GR-5):
+    an indexical one needs its label, a symbolic one both labels at distinct places
+    (farther apart than epsilon, KB-5)."""
     if isinstance(ref, IndexicalRef):
         g = store.get(ref.label)
         return None if g is None else (g.x, g.y)
     g1, g2 = store.get(ref.p1), store.get(ref.p2)
-    if g1 is None or g2 is None or (g1.x, g1.y) == (g2.x, g2.y):
+    if g1 is None or g2 is None or g1.distance_to(g2.x, g2.y) <= store.params.epsilon:
         return None
     return decode_symbolic((g1.x, g1.y), (g2.x, g2.y), ref.a, ref.d)

@@ -66,6 +66,7 @@ class RobotAgent:
     """The reference robot: mapping, planning, behaviours, strategies and protocols."""
 
     name = "refagent.RobotAgent"
+    port_version = 2  # PORT-16: it answers the goal_understood hook (PORT-15)
 
     def __init__(
         self, agent_id: int, rng: np.random.Generator, config: RobotConfig | None = None

@@ -21,7 +21,7 @@ REGISTRY = Registry().with_resources(
 
 
 def _agent_frame_validator() -> jsonschema.Draft202012Validator:
-    schema = {"$ref": "urn:groundcomm:spec:port:1#/$defs/agent_frame"}
+    schema = {"$ref": "urn:groundcomm:spec:port:2#/$defs/agent_frame"}
     return jsonschema.Draft202012Validator(schema, registry=REGISTRY)
 
 
@@ -97,7 +97,7 @@ def test_stdio_session() -> None:
 @pytest.mark.parametrize(
     ("change", "named"),
     [
-        ({"port_version": 2}, "port_version"),
+        ({"port_version": 3}, "port versions"),  # PORT-16: a version it does not speak
         ({"params": {"protocol": {"epsilon": "wide"}}}, "epsilon"),  # PORT-10
         ({"params": {"colour": "red"}}, "colour"),
     ],
@@ -142,10 +142,10 @@ def test_actions_validate_against_the_port_schema() -> None:
     from refagent.bus import Bus, Frame
 
     action_validator = jsonschema.Draft202012Validator(
-        {"$ref": "urn:groundcomm:spec:port:1#/$defs/action"}, registry=REGISTRY
+        {"$ref": "urn:groundcomm:spec:port:2#/$defs/action"}, registry=REGISTRY
     )
     obs_validator = jsonschema.Draft202012Validator(
-        {"$ref": "urn:groundcomm:spec:port:1#/$defs/observation"}, registry=REGISTRY
+        {"$ref": "urn:groundcomm:spec:port:2#/$defs/observation"}, registry=REGISTRY
     )
     bus = Bus()
     rng = np.random.default_rng(5)

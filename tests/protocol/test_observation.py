@@ -30,7 +30,7 @@ REGISTRY = Registry().with_resources(
     for s in (groundspec.message_schema(), groundspec.port_schema())
 )
 SCHEMA = jsonschema.Draft202012Validator(
-    {"$ref": "urn:groundcomm:spec:port:1#/$defs/observation"}, registry=REGISTRY
+    {"$ref": "urn:groundcomm:spec:port:2#/$defs/observation"}, registry=REGISTRY
 )
 
 

@@ -34,5 +34,5 @@ def test_every_package_directory_is_listed_in_pyproject() -> None:
 
 def test_spec_files_load_from_package() -> None:
     assert groundspec.message_schema()["$id"] == "urn:groundcomm:spec:messages:1"
-    assert groundspec.port_schema()["$id"] == "urn:groundcomm:spec:port:1"
+    assert groundspec.port_schema()["$id"] == "urn:groundcomm:spec:port:2"
     assert groundspec.parameters()["epsilon"] == 0.5
