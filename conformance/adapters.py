@@ -38,7 +38,13 @@ from groundconformance.errors import (
     AgentWrongFrame,
     HandshakeError,
 )
-from groundconformance.schemas import cached_port_problems, frame_problems, hook_result_problems
+from groundconformance.schemas import (
+    PORT_VERSION,
+    PORT_VERSIONS,
+    cached_port_problems,
+    frame_problems,
+    hook_result_problems,
+)
 
 __all__ = [
     "AgentFactory",
@@ -47,6 +53,7 @@ __all__ = [
     "InProcessHandle",
     "PortAgent",
     "check_hook_request",
+    "declared_port_version",
     "in_process",
     "json_copy",
     "load_factory",
@@ -77,6 +84,9 @@ class AgentHandle(ABC):
     agent_id: int
     name: str
     """The agent's own name (from the `ready` frame over stdio), for reports."""
+    port_version: int = 1
+    """The port version the agent speaks (PORT-16): from the `ready` frame over stdio,
+    from the agent object's `port_version` attribute in process."""
 
     @abstractmethod
     def step(self, obs: dict[str, Any]) -> dict[str, Any]:
@@ -106,16 +116,42 @@ HandleFactory = Callable[[int, int, Mapping[str, Any]], AgentHandle]
 """`factory(agent_id, seed, params)` -> a running `AgentHandle`."""
 
 
-def check_hook_request(request: Mapping[str, Any]) -> dict[str, Any]:
-    """Validate a hook request made by a harness; return it as a plain dict.
+def check_hook_request(
+    request: Mapping[str, Any], port_version: int = PORT_VERSION
+) -> dict[str, Any]:
+    """Validate a hook request made by a harness to an agent of `port_version`; return
+    it as a plain dict.
 
-    A bad request is a bug of the caller, not of the agent, so it raises ValueError.
+    A bad request is a bug of the caller, not of the agent, so it raises ValueError; so
+    does a hook the agent's version lacks (PORT-16: a host never calls `goal_understood`
+    on an agent of version 1).
     """
     frame = {"port": "hook", **request}
     problems = frame_problems("host_frame", frame)
+    needs = HOOK_SINCE.get(str(request.get("hook")), 1)
+    if not problems and port_version < needs:
+        problems = [f"hook {request.get('hook')!r} needs port version {needs}"]
     if problems:
         raise ValueError(f"invalid hook request {dict(request)!r}: {'; '.join(problems)}")
     return {k: v for k, v in frame.items() if k != "port"}
+
+
+HOOK_SINCE = {"goal_understood": 2}
+"""The port version that brought each hook newer than version 1 (PORT-15, PORT-16)."""
+
+
+def declared_port_version(agent: object, name: str) -> int:
+    """The port version an in-process agent object declares by its `port_version`
+    attribute (PORT-16; without one, version 1). `HandshakeError` for a value that is
+    no version this suite speaks."""
+    declared = getattr(agent, "port_version", 1)
+    if isinstance(declared, bool) or declared not in PORT_VERSIONS:
+        raise HandshakeError(
+            f"port_version mismatch: the agent object declares {declared!r}, this suite "
+            f"speaks {', '.join(map(str, PORT_VERSIONS))}",
+            agent=name,
+        )
+    return int(declared)
 
 
 MAX_DEPTH = 64
@@ -259,6 +295,7 @@ class InProcessHandle(AgentHandle):
         self.agent_id = agent_id
         self.name = name or type(agent).__name__
         self.timeout = timeout
+        self.port_version = declared_port_version(agent, self.name)
 
     @property
     def closed(self) -> bool:
@@ -323,7 +360,7 @@ class InProcessHandle(AgentHandle):
         return action
 
     def hook(self, request: dict[str, Any]) -> dict[str, Any]:
-        req = check_hook_request(request)
+        req = check_hook_request(request, self.port_version)
         # The agent gets its own copy: one that rewrote the request (dropped its "hook"
         # key, say) would otherwise change how its result is judged below.
         raw = self._call("hook", json_copy(req, "hook request"))

@@ -22,7 +22,11 @@ answer what they are asked. One episode is drawn:
 - `goal`: the subject holds one to four groundings on a half-metre grid, with counts
   that make GR-4's choice of the pair and GR-2's choice of the label turn on their tie
   rules, or with no pair far enough apart (so a symbolic sender falls back to an
-  indexical reference), and sees the goal.
+  indexical reference), and sees the goal;
+- `understand`: the subject, at a drawn pose (its frame turned against the world's),
+  receives goal references it can and cannot understand and says what it understood
+  (`groundconformance.understanding`, GR-5, PORT-15); only for an agent of port
+  version 2, and last, so that the episodes before it draw what they drew without it.
 
 Every step goes through a `groundconformance.checks.Checker`, which judges the openings
 (`groundconformance.openings`), the goal references and everything else it judges in
@@ -48,6 +52,7 @@ from groundconformance.checks import Checker
 from groundconformance.errors import AdapterError
 from groundconformance.harness import HarnessWorld
 from groundconformance.scheduler import AdapterAbort, RunConfig, Sink, _raise_new
+from groundconformance.understanding import UNDERSTANDING_PORT_VERSION, understanding_scene
 
 __all__ = ["BOUNDS_CASES", "bounds_test", "probe_autonomy"]
 
@@ -58,6 +63,7 @@ BOUNDS_CASES = (
     "GR-2.",
     "GR-3.",
     "GR-4.",
+    "GR-5.",
 )
 """Prefixes of the cases this scenario is for: the runner skips it when none is selected."""
 
@@ -135,6 +141,7 @@ def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None
     """The body of the bounds scenario, for `hypothesis.given(st.data())`."""
 
     probed: list[tuple[dict[str, Any], str]] = []
+    versions: list[int] = []  # the port version of the agent, once a world has shown it
     p = config.protocol
     meeting_range = float(p["meeting_range"])
     demo_range = float(p["demo_range"])
@@ -159,6 +166,8 @@ def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None
         try:
             for kind in kinds:
                 episode(pick, kind, quiet, autonomous_ok, reached)
+            if not versions or versions[0] >= UNDERSTANDING_PORT_VERSION:
+                understand(pick, quiet, reached)
         finally:
             sink.schedule_reached(reached)  # its cases, and the clauses they check
 
@@ -191,6 +200,34 @@ def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None
             else:
                 _goal(pick, checker, subject, low, high)
             _raise_new(checker, config, 0, sink)
+        except AdapterError as exc:
+            raise AdapterAbort(exc, world.trace.render(last=_ABORT_TRACE_LINES)) from exc
+        finally:
+            sink.exercised.update(checker.exercised)
+            reached.update(c for c, k in checker.exercised.items() if k > 0)
+            world.close()
+
+    def understand(pick: _Picker, quiet: dict[str, Any], reached: set[str]) -> None:
+        rng = pick.rng
+        subject, sender = pick([(1, 2), (2, 1)])
+        pose = (
+            float(rng.uniform(-5.0, 5.0)),
+            float(rng.uniform(-5.0, 5.0)),
+            float(rng.uniform(-math.pi, math.pi)),
+        )
+        away = (_AWAY, _AWAY, 0.0)
+        poses = [pose, away] if subject == 1 else [away, pose]
+        try:
+            world = HarnessWorld(config.factory, rng, 2, poses=poses, params=quiet)
+        except AdapterError as exc:
+            raise AdapterAbort(exc, "") from exc
+        checker = Checker(world, config.protocol, tolerance=config.tolerance, grace=config.grace)
+        try:
+            if not versions:
+                versions.append(world.handle(subject).port_version)
+            if versions[0] >= UNDERSTANDING_PORT_VERSION:
+                understanding_scene(pick, rng, checker, subject, sender)
+                _raise_new(checker, config, 0, sink)
         except AdapterError as exc:
             raise AdapterAbort(exc, world.trace.render(last=_ABORT_TRACE_LINES)) from exc
         finally:

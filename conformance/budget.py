@@ -150,6 +150,7 @@ class _BudgetedHandle(AgentHandle):
         self.budget = budget
         self.agent_id = inner.agent_id
         self.name = inner.name
+        self.port_version = inner.port_version
 
     def step(self, obs: dict[str, Any]) -> dict[str, Any]:
         self.budget.check()

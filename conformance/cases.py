@@ -8,6 +8,8 @@ Every check the suite runs reports its findings under one of these IDs. A case i
 reference, say): never seeing it is "not applicable" rather than inconclusive. A case
 may check more clauses than its own (`also`): only where its check really fails when
 such a clause is broken; the spec coverage (`groundconformance.coverage`) counts them.
+A case that needs a newer port version than 1 (`port_version`: the `goal_understood`
+hook of version 2, PORT-15) is "not applicable" to an agent of an older version.
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ class Case:
     also: tuple[str, ...] = ()
     """Further clauses the case checks: its check fails when one of them is broken
     (AG-8.invalid also checks PORT-6's MUST). Read by `groundconformance.coverage`."""
+    port_version: int = 1
+    """The port version an agent must speak for the case to apply (PORT-16)."""
 
     @property
     def clause(self) -> str:
@@ -149,6 +153,22 @@ _ALL = [
         "GR-2.indexical", "an indexical goal reference names the grounding nearest the goal", True
     ),
     Case("GR-3.symbolic", "a symbolic goal reference decodes to the goal's place", True),
+    # The receiving side (groundconformance.understanding), through the goal_understood
+    # hook of port version 2.
+    Case(
+        "GR-5.understood",
+        "a receiver understands a reference exactly when it holds its label, or both "
+        "labels at distinct places; one it does not understand changes nothing",
+        also=("PORT-15",),
+        port_version=2,
+    ),
+    Case(
+        "GR-5.place",
+        "an understood reference decodes, across private frames, to the place the "
+        "receiver's own groundings give it",
+        also=("PORT-15",),
+        port_version=2,
+    ),
     Case("CV-1.converge", "fault-free demonstrations reach full consistency within the bound"),
     # The openings (groundconformance.openings). LM-1 and LX-1 are SHOULD clauses: an
     # agent that never opens on its own (autonomous false, or refused) leaves the cases

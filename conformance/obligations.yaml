@@ -69,6 +69,21 @@ clauses:
       agent that still holds groundings after reset
     tests:
       - tests/conformance/test_conf_reset.py::test_a_process_whose_agent_broke_the_port_is_never_reused
+  PORT-15:
+    party: both
+    note: >-
+      the agent's answer is judged by GR-5.understood and GR-5.place, for an agent of
+      port version 2; the harness never calls the hook on an agent of version 1
+    tests:
+      - tests/conformance/test_conf_understanding.py::test_goal_understood_is_never_asked_of_a_version_1_agent
+  PORT-16:
+    party: host
+    note: >-
+      an agent that answers a version the host did not offer, or changes its version
+      at reset, breaks the port (a handshake error ends the run)
+    tests:
+      - tests/conformance/test_conf_stdio.py::test_port_version_mismatch_stops_the_agent
+      - tests/conformance/test_conf_understanding.py::test_a_version_change_at_reset_stops_the_agent
   stdio 1:
     party: host
     tests:

@@ -10,7 +10,8 @@ those cases muted, so that one run gives a verdict on every case. Verdicts:
 - `pass`: exercised at least once and never violated;
 - `fail`: violated (details in `CaseResult.failure`);
 - `inconclusive`: never exercised (the scenarios did not reach it);
-- `n/a`: an optional case never exercised (the agent never chose that behaviour);
+- `n/a`: an optional case never exercised (the agent never chose that behaviour), or
+  a case of a newer port version than the agent speaks (PORT-16);
 - `xfail` / `xpass`: the case is in the known-failing list and failed / passed; an
   `xpass` is a failure of the run (the list is stale).
 
@@ -85,6 +86,7 @@ from groundconformance.scheduler import (
     chaos_machine,
     convergence_test,
 )
+from groundconformance.schemas import PORT_VERSION
 
 __all__ = [
     "DEFAULT_BUDGET",
@@ -507,6 +509,7 @@ def run_suite(
         if not handshake:
             handshake["name"] = str(getattr(handle, "name", "") or name)
             handshake["version"] = str(getattr(handle, "version", "") or "")
+            handshake["port_version"] = str(getattr(handle, "port_version", 1))
 
     guarded = budgeted(factory, clock, seen_agent)
 
@@ -685,6 +688,8 @@ def run_suite(
             if replayed is not None:
                 failures[_REPEATABLE] = replayed
     results = []
+    # the agent's port version (PORT-16); before any agent started, as new as the suite's
+    speaks = int(handshake.get("port_version", PORT_VERSION))
     for cid in selected:
         c = CASES[cid]
         fail = failures.get(cid)
@@ -696,10 +701,15 @@ def run_suite(
         elif n > 0:
             verdict = "pass"
         else:
-            verdict = "n/a" if c.optional else "inconclusive"
+            verdict = "n/a" if c.optional or c.port_version > speaks else "inconclusive"
         if adapter_error is not None and fail is None and verdict not in ("xpass",):
             verdict = "inconclusive" if verdict != "pass" else verdict
         reason = _reason(verdict, fail, sink.examples, adapter_error, budget_note)
+        if verdict == "n/a" and c.port_version > speaks:
+            reason = (
+                f"the agent speaks port version {speaks}; this case needs version "
+                f"{c.port_version} (the goal_understood hook, PORT-15)"
+            )
         results.append(CaseResult(cid, c.title, verdict, n, fail, reason, sink.reached.get(cid, 0)))
     return SuiteResult(
         agent=name,

@@ -27,6 +27,7 @@ __all__ = [
     "MESSAGES_URN",
     "PORT_URN",
     "PORT_VERSION",
+    "PORT_VERSIONS",
     "cached_port_problems",
     "frame_problems",
     "hook_result_problems",
@@ -35,10 +36,14 @@ __all__ = [
     "registry",
 ]
 
-PORT_URN = "urn:groundcomm:spec:port:1"
+PORT_URN = "urn:groundcomm:spec:port:2"
 MESSAGES_URN = "urn:groundcomm:spec:messages:1"
-PORT_VERSION = 1
-"""The agent-port version this suite speaks (the `port_version` of the handshake)."""
+PORT_VERSIONS = (1, 2)
+"""The agent-port versions this suite speaks (`port_versions` of the handshake, PORT-16):
+an agent of version 1 is driven as before, and the cases that need version 2 (the
+`goal_understood` hook, PORT-15) are not applicable to it."""
+PORT_VERSION = PORT_VERSIONS[-1]
+"""The newest agent-port version this suite speaks."""
 
 # At most this many problems are reported per value: a garbage answer can break
 # hundreds of rules, and the first few say what is wrong.
@@ -186,9 +191,9 @@ def message_problems(value: Any) -> list[str]:
 def hook_result_problems(request: dict[str, Any], result: Any) -> list[str]:
     """Problems of an in-process hook result (a `hook_result` frame without `port`).
 
-    Beyond the frame schema, the result must carry the key its hook returns (PORT-11):
-    `groundings` for list_groundings, `grounding` for create_grounding, `accepted` for
-    initiate.
+    Beyond the frame schema, the result must carry the key its hook returns (PORT-11,
+    PORT-15): `groundings` for list_groundings, `grounding` for create_grounding,
+    `accepted` for initiate, `understood` for goal_understood.
     """
     if not isinstance(result, dict):
         return [f"hook result is {type(result).__name__}, not an object"]
@@ -201,6 +206,7 @@ def hook_result_problems(request: dict[str, Any], result: Any) -> list[str]:
         "list_groundings": "groundings",
         "create_grounding": "grounding",
         "initiate": "accepted",
+        "goal_understood": "understood",
     }.get(str(request.get("hook")))
     if needed is not None and needed not in result:
         return [f"result of hook {request.get('hook')!r} lacks the key {needed!r}"]

@@ -2,7 +2,9 @@
 
 This is the agent side of the NDJSON binding (spec/port.md), for any in-process agent
 factory `factory(agent_id, rng, params)`: it answers `init` (and `reset`, PORT-14,
-which makes a new agent in the same process) with `ready`, `step` with `action`,
+which makes a new agent in the same process) with `ready`, naming the port version
+the agent object declares (its `port_version` attribute, PORT-16) or the highest one
+offered below it, `step` with `action`,
 `hook` with `hook_result`, and exits with 0 on `shutdown` or at the end of its input.
 A frame that does not validate against `$defs/host_frame` is answered with `{"port":
 "error"}` and the session carries on. An exception raised by the agent is not caught:
@@ -26,7 +28,7 @@ import numpy as np
 
 from groundconformance.adapters import AgentFactory, PortAgent, load_factory
 from groundconformance.exit_codes import EXIT_USAGE
-from groundconformance.schemas import PORT_VERSION, frame_problems
+from groundconformance.schemas import frame_problems
 from groundspec.version import add_version_option
 
 __all__ = ["main", "serve"]
@@ -50,6 +52,7 @@ def serve(
         answer({"port": "error", "error": text})
 
     agent: PortAgent | None = None
+    chosen = 1
     for line in stdin:
         try:
             frame = json.loads(line)
@@ -73,7 +76,13 @@ def serve(
                 continue
             rng = np.random.default_rng(frame["seed"])
             agent = factory(frame["agent_id"], rng, dict(frame["params"]))
-            ready = {"port": "ready", "port_version": PORT_VERSION}
+            if port == "init":
+                chosen = _choose_version(frame, getattr(agent, "port_version", 1))
+                if chosen == 0:
+                    error(f"this agent speaks none of the port versions {_offered(frame)}")
+                    agent = None
+                    continue
+            ready = {"port": "ready", "port_version": chosen}
             ready["name"] = name or getattr(factory, "__name__", "agent")
             if version:
                 ready["version"] = version
@@ -86,6 +95,19 @@ def serve(
             request = {k: v for k, v in frame.items() if k != "port"}
             answer({"port": "hook_result", **agent.hook(request)})
     return 0
+
+
+def _offered(frame: dict[str, Any]) -> list[int]:
+    """The port versions an init frame offers (PORT-16): `port_versions`, or
+    `port_version` alone in a frame without them."""
+    return list(frame.get("port_versions", [frame["port_version"]]))
+
+
+def _choose_version(frame: dict[str, Any], speaks: int) -> int:
+    """The highest version offered that an agent of version `speaks` speaks (each
+    version includes the ones before it), or 0 for none."""
+    usable = [v for v in _offered(frame) if v <= speaks]
+    return max(usable, default=0)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

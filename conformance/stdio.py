@@ -64,7 +64,7 @@ from groundconformance.errors import (
     HandshakeError,
 )
 from groundconformance.schemas import (
-    PORT_VERSION,
+    PORT_VERSIONS,
     cached_port_problems,
     frame_problems,
     hook_result_problems,
@@ -172,9 +172,11 @@ def _spawn(
 class SubprocessHandle(AgentHandle):
     """An agent running as a child process, driven over NDJSON (see the module docstring).
 
-    The constructor starts the process and performs the handshake; it raises
-    `HandshakeError` when the answer is not `ready` with `port_version` 1, and the other
-    `AdapterError`s when the agent crashes, hangs or writes garbage before that. With
+    The constructor starts the process and performs the handshake (PORT-16): `init`
+    offers `port_versions` (default: every version this suite speaks) and the agent's
+    `ready` chooses one, kept as `port_version`. It raises `HandshakeError` when the
+    answer is not `ready` with a version offered, and the other `AdapterError`s when the
+    agent crashes, hangs or writes garbage before that. With
     `release`, `close` hands the healthy process to `release(handle)` instead of
     stopping it; `adopt` then starts a new agent in it (PORT-14), and `shutdown` stops it.
     """
@@ -196,10 +198,16 @@ class SubprocessHandle(AgentHandle):
         cwd: str | None = None,
         process: subprocess.Popen[bytes] | None = None,
         release: Callable[[SubprocessHandle], None] | None = None,
+        port_versions: Sequence[int] = PORT_VERSIONS,
     ) -> None:
         argv = shlex.split(command) if isinstance(command, str) else list(command)
         if not argv:
             raise ValueError("empty agent command")
+        offered = tuple(sorted(set(port_versions)))
+        if not offered or not set(offered) <= set(PORT_VERSIONS):
+            raise ValueError(f"port_versions must be some of {PORT_VERSIONS}, not {port_versions}")
+        self.port_versions = offered
+        self.port_version = offered[0]
         self.agent_id = agent_id
         self.name = " ".join(argv)
         self.command = argv
@@ -244,9 +252,12 @@ class SubprocessHandle(AgentHandle):
     # -- the frames -----------------------------------------------------------------
 
     def _handshake(self, seed: int, params: dict[str, Any], timeout: float) -> None:
+        # port_version is the lowest version offered, so that an agent of version 1,
+        # which reads only that key, sees the init it always saw (PORT-16)
         init = {
             "port": "init",
-            "port_version": PORT_VERSION,
+            "port_version": self.port_versions[0],
+            "port_versions": list(self.port_versions),
             "agent_id": self.agent_id,
             "seed": seed,
             "params": params,
@@ -271,15 +282,24 @@ class SubprocessHandle(AgentHandle):
                 HandshakeError,
                 f"expected a 'ready' frame in answer to {answering}, got {_brief(frame)}",
             )
-        if frame.get("port_version") != PORT_VERSION:
+        chosen = frame.get("port_version")
+        offered = ", ".join(map(str, self.port_versions))
+        if isinstance(chosen, bool) or chosen not in self.port_versions:
             raise self._fail(
                 HandshakeError,
-                f"port_version mismatch: the agent speaks {frame.get('port_version')!r}, "
-                f"this suite speaks {PORT_VERSION}",
+                f"port_version mismatch: the agent speaks {chosen!r}, this suite offered "
+                f"{offered}",
+            )
+        if answering == "reset" and chosen != self.port_version:
+            raise self._fail(
+                HandshakeError,
+                f"port_version mismatch: the agent chose {self.port_version} at init and "
+                f"{chosen!r} at reset (PORT-16: a process's agent keeps its version)",
             )
         problems = frame_problems("agent_frame", frame)
         if problems:
             raise self._fail(HandshakeError, f"invalid ready frame: {'; '.join(problems)}")
+        self.port_version = int(chosen)
         self.name = str(frame["name"]) or self.name
         self.version = str(frame.get("version", ""))
 
@@ -305,7 +325,7 @@ class SubprocessHandle(AgentHandle):
         return action
 
     def hook(self, request: dict[str, Any]) -> dict[str, Any]:
-        req = check_hook_request(request)
+        req = check_hook_request(request, self.port_version)
         frame = self._exchange({"port": "hook", **req}, self.timeout, f"hook {req['hook']}")
         if frame.get("port") != "hook_result":
             raise self._fail(
@@ -354,6 +374,8 @@ class SubprocessHandle(AgentHandle):
 
     _PROCESS_STATE = (
         "command",
+        "port_versions",
+        "port_version",
         "timeout",
         "max_line",
         "shutdown_grace",
@@ -409,7 +431,11 @@ class SubprocessHandle(AgentHandle):
         return new
 
     def _reset(self, agent_id: int, seed: int, params: dict[str, Any]) -> None:
-        reset = {"port": "reset", "agent_id": agent_id, "seed": seed, "params": params}
+        reset: dict[str, Any] = {"port": "reset"}
+        if self.port_version >= 2:  # a version-1 agent gets the reset it always got
+            reset["port_version"] = self.port_versions[0]
+            reset["port_versions"] = list(self.port_versions)
+        reset.update(agent_id=agent_id, seed=seed, params=params)
         problems = frame_problems("host_frame", reset)
         if problems:
             raise ValueError(f"invalid reset frame: {'; '.join(problems)}")

@@ -40,6 +40,7 @@ __all__ = [
     "ignores_cooldown",
     "ignores_demo_radius",
     "indexical_by_count",
+    "indexical_to_own_position",
     "label_reused",
     "meeting_at_own_position",
     "meeting_range_five",
@@ -52,11 +53,15 @@ __all__ = [
     "offer_timeout_short",
     "perception_age_2",
     "replies_to_strangers",
+    "same_place_pair_understood",
     "shows_highest_count",
     "symbolic_angle_in_degrees",
     "symbolic_pair_by_goal",
     "ties_to_demonstrator",
     "timers_before_messages",
+    "understands_unheld_label",
+    "understood_angle_sign",
+    "unknown_reference_forgets",
     "verdict_timeout_long",
 ]
 
@@ -70,6 +75,7 @@ class _Bugged:
         self.inner = inner
         self.patches = patches
         self.name = f"{type(inner).__name__} with a bug"
+        self.port_version = getattr(inner, "port_version", 1)  # PORT-16: as the inner's
 
     @contextmanager
     def _patched(self) -> Iterator[None]:
@@ -682,3 +688,114 @@ def symbolic_pair_by_goal(
         return [(references, "symbolic_reference", symbolic)]
 
     return _make(agent_id, rng, params, patches, {"reference": "symbolic"})
+
+
+# -- the receiving side of goal references (GR-5, PORT-15) ------------------------------------
+
+
+def _decoding(decode: Callable[[Any, Any, Any], Any]) -> Callable[[], list[Patch]]:
+    """Patches replacing how the core decodes a goal reference it hears (GR-5):
+    `decode(core, ref, right)` is given the correct decoding `right` (a point, or None
+    when not understood) and returns the buggy one, which the core then keeps as the
+    reference understood (PORT-15) as the reference agent does."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol import core, events, references
+
+        def hear_goal(self: Any, message: Any) -> None:
+            right = references.decode_reference(self.store, message.ref)
+            heard = events.GoalHeard(message.sender, message.ref, decode(self, message.ref, right))
+            if heard.point is not None:
+                self.understood = heard
+            self.record(heard)
+
+        return [(core.ProtocolCore, "_hear_goal", hear_goal)]
+
+    return patches
+
+
+def understood_angle_sign(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """A symbolic reference is decoded with the angle turned the wrong way (clockwise)."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol import references
+
+        original = references.decode_symbolic
+
+        def decode(p1: Any, p2: Any, a: float, d: float) -> Any:
+            return original(p1, p2, (1.0 - a) % 1.0, d)
+
+        return [(references, "decode_symbolic", decode)]
+
+    return _make(agent_id, rng, params, patches)
+
+
+def indexical_to_own_position(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """An indexical reference of a held label is decoded to where the agent stands,
+    not to the place of the label."""
+
+    def decode(core: Any, ref: Any, right: Any) -> Any:
+        if right is not None and not hasattr(ref, "p1"):
+            return core.position()
+        return right
+
+    return _make(agent_id, rng, params, _decoding(decode))
+
+
+def understands_unheld_label(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """An indexical reference of a label the agent does not hold is taken as
+    understood, pointing where the agent stands."""
+
+    def decode(core: Any, ref: Any, right: Any) -> Any:
+        if right is None and not hasattr(ref, "p1"):
+            return core.position()
+        return right
+
+    return _make(agent_id, rng, params, _decoding(decode))
+
+
+def same_place_pair_understood(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """A symbolic reference over two labels at the same place (within epsilon) is
+    decoded as if they were distinct places: only two groundings at exactly one point
+    are refused."""
+
+    def decode(core: Any, ref: Any, right: Any) -> Any:
+        from refagent.protocol import references
+
+        if right is not None or not hasattr(ref, "p1"):
+            return right
+        g1, g2 = core.store.get(ref.p1), core.store.get(ref.p2)
+        if g1 is None or g2 is None or (g1.x, g1.y) == (g2.x, g2.y):
+            return None
+        return references.decode_symbolic((g1.x, g1.y), (g2.x, g2.y), ref.a, ref.d)
+
+    return _make(agent_id, rng, params, _decoding(decode))
+
+
+def unknown_reference_forgets(
+    agent_id: int, rng: np.random.Generator, params: Mapping[str, Any]
+) -> Any:
+    """A goal reference the agent does not understand wipes out the one it understood
+    before, instead of changing nothing."""
+
+    def patches() -> list[Patch]:
+        from refagent.protocol import core, references
+
+        hear = core.ProtocolCore.__dict__["_hear_goal"]
+
+        def hear_goal(self: Any, message: Any) -> None:
+            hear(self, message)
+            if references.decode_reference(self.store, message.ref) is None:
+                self.understood = None
+
+        return [(core.ProtocolCore, "_hear_goal", hear_goal)]
+
+    return _make(agent_id, rng, params, patches)

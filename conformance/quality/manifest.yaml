@@ -168,3 +168,28 @@ agents:
     breaks: LX-7
     catches: [LX-7.age]
     description: the observer answers THIS_IS_LOC from a perception of the demonstrator up to 2 s old instead of perception_max_age (1 s)
+  - name: understood_angle_sign
+    factory: groundconformance.quality.agents:understood_angle_sign
+    breaks: GR-5
+    catches: [GR-5.place]
+    description: a received symbolic reference is decoded with its angle turned clockwise
+  - name: indexical_to_own_position
+    factory: groundconformance.quality.agents:indexical_to_own_position
+    breaks: GR-5
+    catches: [GR-5.place]
+    description: a received indexical reference is decoded to where the receiver stands, not to the place of the label
+  - name: understands_unheld_label
+    factory: groundconformance.quality.agents:understands_unheld_label
+    breaks: GR-5
+    catches: [GR-5.understood]
+    description: an indexical reference of a label the receiver does not hold is taken as understood
+  - name: same_place_pair_understood
+    factory: groundconformance.quality.agents:same_place_pair_understood
+    breaks: GR-5
+    catches: [GR-5.understood]
+    description: a symbolic reference over two labels within epsilon of each other (one place, KB-5) is decoded as if they were distinct places
+  - name: unknown_reference_forgets
+    factory: groundconformance.quality.agents:unknown_reference_forgets
+    breaks: GR-5
+    catches: [GR-5.understood]
+    description: a goal reference the receiver does not understand wipes out the one it understood before

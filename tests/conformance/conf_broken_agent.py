@@ -9,7 +9,8 @@ Modes:
   hang_start       never answers init
   not_json_ready   answers init with a line that is not JSON
   not_ready        answers init with an action frame
-  wrong_version    answers init with port_version 2
+  wrong_version    answers init with port_version 3, which no host offers
+  version_at_reset answers init with port_version 2 and reset with 1
   crash_mid        answers two steps, then raises (traceback, status 1)
   hang_step        answers one step, then sleeps instead of answering
   garbage          answers steps with a line that is not JSON
@@ -80,11 +81,16 @@ def main(mode: str) -> int:
             elif mode == "not_ready":
                 say(EMPTY)
             elif mode == "wrong_version":
-                say({"port": "ready", "port_version": 2, "name": "future"})
+                say({"port": "ready", "port_version": 3, "name": "future"})
+            elif mode == "version_at_reset":
+                say({"port": "ready", "port_version": 2, "name": "fickle"})
             elif mode == "refuse_init":
                 say({"port": "error", "error": "I cannot honour these parameters"})
             else:
                 say({"port": "ready", "port_version": 1, "name": f"broken-{mode}"})
+            continue
+        if kind == "reset":
+            say({"port": "ready", "port_version": 1, "name": f"broken-{mode}"})
             continue
         if kind == "shutdown":
             if mode == "ignore_shutdown":

@@ -134,8 +134,9 @@ def test_non_ready_answer_is_a_handshake_error_naming_it() -> None:
 def test_port_version_mismatch_stops_the_agent() -> None:
     err = start_failure("wrong_version")
     assert isinstance(err, HandshakeError)
-    assert "port_version mismatch" in err.detail and "speaks 2" in err.detail
-    assert '"port_version": 2' in err.stdout_tail[-1]
+    assert "port_version mismatch" in err.detail and "speaks 3" in err.detail
+    assert "offered 1, 2" in err.detail
+    assert '"port_version": 3' in err.stdout_tail[-1]
 
 
 def test_handshake_line_over_the_size_limit() -> None:
