@@ -40,7 +40,7 @@ import groundspec.version
 from groundconformance.cases import DOCS_URL, clause_anchor
 from groundconformance.coverage import to_markdown_table
 from groundconformance.runner import CaseResult, SuiteResult
-from groundconformance.schemas import PORT_VERSION
+from groundconformance.schemas import PORT_VERSION, PORT_VERSIONS
 
 __all__ = [
     "replay_command",
@@ -84,6 +84,7 @@ def suite_versions() -> dict[str, Any]:
         "suite_version": suite,
         "spec_version": groundspec.message_schema()["properties"]["v"]["const"],
         "port_version": PORT_VERSION,
+        "port_versions": list(PORT_VERSIONS),
         "spec_files": str(spec_dir),
         "spec_digest": "sha256:" + digest.hexdigest(),
         "docs": DOCS_URL,
@@ -196,6 +197,8 @@ def to_junit(result: SuiteResult) -> str:
     for key in ("suite_version", "spec_version", "port_version"):
         ET.SubElement(props, "property", name=key, value=str(versions[key]))
     ET.SubElement(props, "property", name="agent", value=result.handshake.get("name", ""))
+    speaks = result.handshake.get("port_version", "")
+    ET.SubElement(props, "property", name="agent_port_version", value=speaks)
     ET.SubElement(props, "property", name="started_at", value=result.started_at)
     if result.budget_note:
         ET.SubElement(props, "property", name="budget_note", value=result.budget_note)
@@ -238,7 +241,8 @@ def to_markdown(
         f"started {result.started_at}",
         f"- agent: `{result.agent}`",
         f"- {ver['suite']} {ver['suite_version']}, protocol version {ver['spec_version']}, "
-        f"port version {ver['port_version']}; spec {ver['spec_digest'][:19]}... "
+        f"port versions {', '.join(map(str, ver['port_versions']))} (the agent speaks "
+        f"{result.handshake.get('port_version', '?')}); spec {ver['spec_digest'][:19]}... "
         f"([reference]({docs.rstrip('/')}/reference/protocol/))",
         f"- Python {result.environment.get('python', '?')}, "
         f"hypothesis {result.environment.get('hypothesis', '?')}",

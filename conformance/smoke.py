@@ -3,8 +3,9 @@
 `smoke(handle_factory)` starts one agent and walks it through every part of the port
 once: the handshake, a few steps with minimal valid observations (one with a peer in
 view, one carrying a malformed and an invalid message, which the agent must survive,
-PORT-6), each test hook (PORT-11), and shutdown. It checks the port, not the
-protocols: an agent that passes can be handed to the conformance run.
+PORT-6), each test hook (PORT-11; `goal_understood`, PORT-15, for an agent of port
+version 2), and shutdown. It checks the port, not the protocols: an agent that passes
+can be handed to the conformance run.
 """
 
 from __future__ import annotations
@@ -123,7 +124,7 @@ def smoke(
 
     try:
         handle = handle_factory(agent_id, seed, dict(params or {}))
-        record("handshake", "ok", f"agent {handle.name!r}")
+        record("handshake", "ok", f"agent {handle.name!r}, port version {handle.port_version}")
     except AdapterError as exc:
         record("handshake", "fail", f"{exc.kind}: {exc.detail}")
         report.error = exc
@@ -178,7 +179,13 @@ def smoke(
         attempt("hook list_groundings", list_groundings)
         attempt("hook create_grounding", create_grounding)
         attempt("hook list_groundings again", listed_after)
+        def goal_understood(h: AgentHandle) -> str:
+            result = h.hook({"hook": "goal_understood"})
+            return f"understood a {result['kind']} reference" if result["understood"] else "none"
+
         attempt("hook initiate", initiate)
+        if handle is not None and handle.port_version >= 2:
+            attempt("hook goal_understood", goal_understood)
 
         if handle is None or report.error is not None:
             record("shutdown", "skip", "the agent is no longer running")

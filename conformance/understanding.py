@@ -115,7 +115,9 @@ class _Scene:
             "in_reply_to": None,
             "body": {"ref": ref},
         }
-        self.checker.inject(self.subject, message)
+        # straight into the inbox, as the network would hand it over: not through
+        # Checker.inject, whose items are strays and bad input (AG-7, AG-8)
+        self.checker.world.inject(self.subject, message)
         self.checker.tick(0.1)
         point = decode_in_world(ref, self.places(), float(self.checker.params["epsilon"]))
         if point is not None:

@@ -54,7 +54,8 @@ def test_the_index_names_versions_agent_time_seed_and_holds_the_trace_as_events(
 ) -> None:
     index = json.loads((failing_run[0] / "index.json").read_text())
     assert index["suite"] == "groundcomm conformance" and index["suite_version"]
-    assert index["spec_version"] == 1 and index["port_version"] == 1
+    assert index["spec_version"] == 1 and index["port_version"] == 2
+    assert index["port_versions"] == [1, 2] and index["agent_handshake"]["port_version"] == "2"
     assert Path(index["spec_files"], "protocol.md").is_file()
     assert index["spec_digest"].startswith("sha256:")
     assert index["agent_handshake"]["name"] == COOLDOWN_BUG
@@ -87,7 +88,8 @@ def test_junit_makes_an_inconclusive_case_an_error_of_its_own_type(
     assert cases["GR-3.symbolic"].find("skipped") is not None  # n/a: truly not applicable
     assert suite.get("errors") == "1" and suite.get("failures") == "1"
     props = {p.get("name"): p.get("value") for p in suite.iter("property")}
-    assert props["port_version"] == "1" and props["agent"] == COOLDOWN_BUG
+    assert props["port_version"] == "2" and props["agent"] == COOLDOWN_BUG
+    assert props["agent_port_version"] == "2"
 
 
 def test_the_markdown_report_links_to_the_published_reference(

@@ -142,3 +142,19 @@ def test_the_suite_decodes_in_the_world_as_the_agent_does_in_its_turned_frame() 
     pair = {"kind": "symbolic", "p1": 1, "p2": 2, "a": 0.1, "d": 1.0}
     assert decode_in_world(pair, same, 0.5) is None
     assert decode_in_world({"kind": "indexical", "label": 3}, same, 0.5) is None
+
+
+def test_smoke_asks_goal_understood_of_a_version_2_agent_only() -> None:
+    from groundconformance import smoke
+
+    make = load_factory(REF)
+    report = smoke(in_process(make))
+    assert report.ok and "port version 2" in report.checks[0].detail
+    assert [c.detail for c in report.checks if c.name == "hook goal_understood"] == ["none"]
+
+    def version_1(agent_id: int, rng: np.random.Generator, params: dict[str, Any]) -> Any:
+        return _Version1(make(agent_id, rng, params), [])
+
+    older = smoke(in_process(version_1))
+    assert older.ok and "port version 1" in older.checks[0].detail
+    assert "hook goal_understood" not in [c.name for c in older.checks]
