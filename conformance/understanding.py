@@ -185,11 +185,19 @@ def understanding_scene(
     p = checker.params
     low, high = int(p["label_min"]), int(p["label_max"])
     epsilon = float(p["epsilon"])
-    labels = [int(x) for x in rng.choice(np.arange(low, high + 1), size=5, replace=False)]
-    near, far_a, far_b, close, unheld = labels
+    # four labels to hold and one to lack; a narrower label range gives fewer
+    size = high - low + 1
+    drawn = rng.choice(np.arange(low, high + 1), size=min(5, size), replace=False)
+    labels = [int(x) for x in drawn]
+    # with a range of one label there is none to lack: every reference is understood
+    held, unheld = (labels[:-1], labels[-1]) if len(labels) > 1 else (labels, None)
+    distant = held[:3]
+    close = held[3] if len(held) > 3 else None
+    near = distant[0]
+    far_a, far_b = distant[min(1, len(distant) - 1)], distant[-1]
     origin = world.world_position(subject)
-    spots = dict(zip((near, far_a, far_b), _spots(rng, origin, 3), strict=True))
-    if pick([False, True]):
+    spots = dict(zip(distant, _spots(rng, origin, len(distant)), strict=True))
+    if close is not None and pick([False, True]):
         # within epsilon of `near` (at most half of it): the same place by KB-5, so a
         # symbolic pair of the two is not understood
         r = float(rng.uniform(0.1, 0.5)) * epsilon
@@ -208,25 +216,27 @@ def understanding_scene(
         d = float(rng.uniform(0.2, 2.5))
         return {"kind": "symbolic", "p1": p1, "p2": p2, "a": a, "d": d}
 
-    distant = [near, far_a, far_b]
-    unknown = [
-        {"kind": "indexical", "label": unheld},
-        symbolic(*pick([(unheld, far_a), (far_b, unheld)])),
-    ]
-    if close in spots:
+    unknown = []
+    if unheld is not None:
+        unknown.append({"kind": "indexical", "label": unheld})
+        unknown.append(symbolic(*pick([(unheld, far_a), (far_b, unheld)])))
+    if close is not None and close in spots:
         unknown.append(symbolic(*pick([(near, close), (close, near)])))
     first, second = pick([("indexical", "symbolic"), ("symbolic", "indexical")])
 
     def known(kind: str) -> dict[str, Any]:
-        if kind == "indexical":
+        if kind == "indexical" or len(distant) < 2:
             return {"kind": "indexical", "label": pick(distant)}
-        i = pick(range(3))
-        j = pick([k for k in range(3) if k != i])
+        i = pick(range(len(distant)))
+        j = pick([k for k in range(len(distant)) if k != i])
         return symbolic(distant[i], distant[j])
 
     # unknown, known, unknown, known of the other kind, unknown: each unknown one after
     # a known one must leave the answer as it was
-    order = [pick(unknown), known(first), pick(unknown), known(second), pick(unknown)]
+    if unknown:
+        order = [pick(unknown), known(first), pick(unknown), known(second), pick(unknown)]
+    else:
+        order = [known(first), known(second)]
     for ref in order:
         scene.tell(ref)
     scene.new_task()

@@ -158,3 +158,12 @@ def test_smoke_asks_goal_understood_of_a_version_2_agent_only() -> None:
     older = smoke(in_process(version_1))
     assert older.ok and "port version 1" in older.checks[0].detail
     assert "hook goal_understood" not in [c.name for c in older.checks]
+
+
+@pytest.mark.parametrize("label_max", [1, 2])
+def test_a_narrow_label_range_still_gives_a_scene(label_max: int) -> None:
+    # five labels are drawn from a wide range; with one label there is none to lack
+    params = {"protocol": {"label_min": 1, "label_max": label_max}}
+    factory = in_process(load_factory(REF))
+    result = run_suite(factory, cases=GR5, bounds_examples=1, agent_params=params, **SMALL)
+    assert {c.id: c.verdict for c in result.cases} == dict.fromkeys(GR5, "pass")
