@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import pymunk
 
@@ -25,6 +26,29 @@ __all__ = ["Physics", "RobotBody", "RobotConfig"]
 # typing mixin's __setattr__, which doubles the cost of the per-step command update.
 _SET_VELOCITY = vars(pymunk.Body)["velocity"].fset
 _SET_ANGULAR_VELOCITY = vars(pymunk.Body)["angular_velocity"].fset
+
+
+def _chipmunk() -> Any:
+    """pymunk's own C functions (its cffi ``lib``), or None where this pymunk lacks them.
+
+    Reading a body's position through ``Body.position`` builds a ``Vec2d``, 3 of the 4
+    microseconds of the read, and each setter adds a Python call; the world reads every
+    pose and sets every command once per control step, so it calls the C functions
+    behind the properties instead, with the same doubles in and out. Without that
+    module or the ``Body._body`` handle (another pymunk), the public properties are used.
+    """
+    try:
+        from pymunk._chipmunk_cffi import lib
+    except ImportError:
+        return None
+    probe = pymunk.Body(1.0, 1.0)
+    names = ("cpBodyGetPosition", "cpBodyGetAngle", "cpBodySetVelocity", "cpBodySetAngularVelocity")
+    if not (hasattr(probe, "_body") and all(hasattr(lib, name) for name in names)):
+        return None
+    return lib
+
+
+_CP = _chipmunk()
 
 _ROBOT_CATEGORY = 0b10
 _WALL_CATEGORY = 0b01
@@ -101,7 +125,13 @@ class RobotBody:
             self._holding = holding
             self.pivot.max_force = c.hold_force if holding else c.max_force
         chord = heading + self.w * period / 2.0
-        _SET_VELOCITY(self.control, (self.v * math.cos(chord), self.v * math.sin(chord)))
+        velocity = (self.v * math.cos(chord), self.v * math.sin(chord))
+        if _CP is not None:  # the setters' own C calls, as for pose()
+            handle = self.control._body
+            _CP.cpBodySetVelocity(handle, velocity)
+            _CP.cpBodySetAngularVelocity(handle, self.w)
+            return
+        _SET_VELOCITY(self.control, velocity)
         _SET_ANGULAR_VELOCITY(self.control, self.w)
 
     def place(self, x: float, y: float, theta: float) -> None:
@@ -116,6 +146,10 @@ class RobotBody:
 
     def pose(self) -> tuple[float, float, float]:
         """World pose (x, y, theta); theta is not wrapped."""
+        if _CP is not None:
+            handle = self.body._body
+            p = _CP.cpBodyGetPosition(handle)
+            return p.x, p.y, _CP.cpBodyGetAngle(handle)
         p = self.body.position
         return p.x, p.y, self.body.angle
 
