@@ -163,7 +163,8 @@ def fiducial_pairs(
     ranges; the first N targets must be the robots themselves, in the same order as
     ``positions`` (their markers), and a robot never reads its own. ``static_tables``,
     if given, are ``sight.tables`` of the targets after the robots (the feature markers,
-    which never move), so that only the moving points' tables are computed per call.
+    which never move), so that only the moving points' tables are computed per call; for
+    a few dozen targets one pass over all of them is quicker (the world's choice).
     Line of sight between two robots is made symmetric (the pair's upper entry rules).
     """
     n, m = positions.shape[0], targets.shape[0]
@@ -172,10 +173,13 @@ def fiducial_pairs(
     dx = targets[None, :, 0] - positions[:, 0, None]
     dy = targets[None, :, 1] - positions[:, 1, None]
     cand = dx * dx + dy * dy <= target_range[None, :] ** 2
-    robot_tables = sight.tables(positions)
     if static_tables is None:
+        # One pass over every target; the robots' own tables are its first N columns
+        # (each entry is computed on its own, so a slice equals a separate pass).
         target_tables = sight.tables(targets)
+        robot_tables = tuple(table[:, :n] for table in target_tables)
     else:
+        robot_tables = sight.tables(positions)
         rest = sight.tables(targets[n + static_tables[0].shape[1] :])
         target_tables = tuple(
             np.concatenate([a, b, c], axis=1)

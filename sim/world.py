@@ -138,6 +138,25 @@ class _Robot:
     sonar: list[float | None] | None = None
 
 
+@dataclass
+class _Roster:
+    """What the fiducial reader needs of the robots in the arena and the markers, kept
+    from step to step until a robot comes or goes or the goal moves (``World._roster``).
+
+    Targets are the robots (their markers, first, in id order), the feature markers,
+    then the goal marker if there is one.
+    """
+
+    key: tuple[tuple[int, ...], tuple[float, float] | None]  # robot ids in the arena, goal
+    ids: list[int]  # of every target
+    kinds: list[str]  # of every target ("" for a robot)
+    ranges: FloatArray  # (T,) reading range of every target
+    markers: FloatArray  # (T - N, 2) the fixed targets: features, then the goal
+    frames: FloatArray | None  # (N, 3) believed frames; None with odometry drift (they move)
+    frame_cos: FloatArray | None  # cos and sin of the frames' rotations, with ``frames``
+    frame_sin: FloatArray | None
+
+
 class World:
     """The arena, its robots and their agents; see the module docstring for a step."""
 
@@ -168,7 +187,8 @@ class World:
         self._features = self.layout.feature_positions()
         self._feature_ids = [f.id for f in self.layout.features]
         self._sight = SightWalls(self.layout.sight_a, self.layout.sight_b)
-        self._feature_tables = self._sight.tables(self._features)
+        self._drift_on = self.config.odometry.enabled
+        self._roster: _Roster | None = None  # rebuilt when robots come or go (_roster_for)
 
     # ----------------------------------------------------------------- population
 
@@ -376,9 +396,14 @@ class World:
         headings = poses[:, 2].copy()
         if cfg.sonar.enabled and k % cfg.sonar.period_steps == 0:
             self._read_sonar(robots, positions, headings)
-        frames = np.array([(r.believed.ox, r.believed.oy, r.believed.phi) for r in robots])
-        own = self._own_poses(poses, frames)
-        peers, markers = self._read_fiducials(robots, positions, headings, frames, own)
+        roster = self._roster_for(robots)
+        if roster.frames is None:  # odometry drift: the believed frames move every step
+            frames = np.array([(r.believed.ox, r.believed.oy, r.believed.phi) for r in robots])
+            own = self._own_poses(poses, frames)
+        else:
+            frames = roster.frames
+            own = self._own_poses(poses, frames, roster.frame_cos, roster.frame_sin)
+        peers, markers = self._read_fiducials(roster, positions, headings, frames, own)
         plans: list[Plan] = []
         for index, robot in enumerate(robots):
             # A drive, stop or resume plan does not change with the pose: reuse it.
@@ -406,10 +431,47 @@ class World:
 
     # ---------------------------------------------------------------- helpers
 
+    def _roster_for(self, robots: list[_Robot]) -> _Roster:
+        """The fiducial reader's view of the targets (kept while nothing came or went)."""
+        key = (tuple(r.id for r in robots), self.goal)
+        roster = self._roster
+        if roster is not None and roster.key == key:
+            return roster
+        fcfg = self.config.fiducial
+        n = len(robots)
+        parts = [self._features]
+        kinds = [""] * n + ["feature"] * len(self._feature_ids)
+        ids = [r.id for r in robots] + self._feature_ids
+        ranges = [fcfg.robot_range] * n + [fcfg.feature_range] * len(self._feature_ids)
+        if self.goal is not None:
+            parts.append(np.array([self.goal]))
+            kinds.append("goal")
+            ids.append(self.config.goal_marker_id)
+            ranges.append(fcfg.goal_range)
+        frames = cos = sin = None
+        if not self._drift_on:  # without drift a believed frame never changes
+            frames = np.array([(r.believed.ox, r.believed.oy, r.believed.phi) for r in robots])
+            cos, sin = np.cos(frames[:, 2]), np.sin(frames[:, 2])
+        roster = _Roster(
+            key, ids, kinds, np.array(ranges), np.concatenate(parts), frames, cos, sin
+        )
+        self._roster = roster
+        return roster
+
     @staticmethod
-    def _own_poses(poses: FloatArray, frames: FloatArray) -> list[tuple[float, float, float]]:
-        """Each robot's pose in its own (believed) frame, for all robots at once."""
-        c, s = np.cos(frames[:, 2]), np.sin(frames[:, 2])
+    def _own_poses(
+        poses: FloatArray,
+        frames: FloatArray,
+        cos: FloatArray | None = None,
+        sin: FloatArray | None = None,
+    ) -> list[tuple[float, float, float]]:
+        """Each robot's pose in its own (believed) frame, for all robots at once.
+
+        ``cos`` and ``sin`` are those of the frames' rotations, when already known.
+        """
+        if cos is None or sin is None:
+            cos, sin = np.cos(frames[:, 2]), np.sin(frames[:, 2])
+        c, s = cos, sin
         dx = poses[:, 0] - frames[:, 0]
         dy = poses[:, 1] - frames[:, 1]
         theta = (poses[:, 2] - frames[:, 2] + math.pi) % (2.0 * math.pi) - math.pi
@@ -434,7 +496,7 @@ class World:
 
     def _read_fiducials(
         self,
-        robots: list[_Robot],
+        roster: _Roster,
         positions: FloatArray,
         headings: FloatArray,
         frames: FloatArray,
@@ -442,26 +504,10 @@ class World:
     ) -> tuple[list[list[dict[str, Any]]], list[list[dict[str, Any]]]]:
         """Per robot: the peers and the markers it reads now, in its own frame (PORT-4)."""
         fcfg = self.config.fiducial
-        n = len(robots)
-        parts = [positions, self._features]
-        kinds = [""] * n + ["feature"] * len(self._feature_ids)
-        ids = [r.id for r in robots] + self._feature_ids
-        ranges = [fcfg.robot_range] * n + [fcfg.feature_range] * len(self._feature_ids)
-        if self.goal is not None:
-            parts.append(np.array([self.goal]))
-            kinds.append("goal")
-            ids.append(self.config.goal_marker_id)
-            ranges.append(fcfg.goal_range)
-        targets = np.concatenate(parts)
-        visible = fiducial_pairs(
-            fcfg,
-            positions,
-            headings,
-            targets,
-            np.array(ranges),
-            self._sight,
-            self._feature_tables,
-        )
+        n = positions.shape[0]
+        ids, kinds = roster.ids, roster.kinds
+        targets = np.concatenate([positions, roster.markers])
+        visible = fiducial_pairs(fcfg, positions, headings, targets, roster.ranges, self._sight)
         rows, cols = np.nonzero(visible)
         # World -> own frame for every reading at once: R(-phi) (w - o).
         c, s = np.cos(frames[rows, 2]), np.sin(frames[rows, 2])
@@ -600,13 +646,10 @@ class World:
         """New poses, blocked detection (PORT-7) and odometry for the step just run."""
         period = self.config.control_period
         share = self.config.motion.blocked_progress
-        drift = self.config.odometry.enabled
+        drift = self._drift_on
         for robot, p in zip(robots, plans, strict=True):
             x0, y0, a0 = robot.pose
-            position = robot.body.body.position
-            a1 = robot.body.body.angle
-            x1, y1 = position.x, position.y
-            robot.pose = (x1, y1, a1)
+            robot.pose = x1, y1, a1 = robot.body.pose()
             blocked = False
             if p.v != 0.0:
                 progress = (x1 - x0) * math.cos(a0) + (y1 - y0) * math.sin(a0)
