@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "EdgeTerms",
     "FloatArray",
     "RayRing",
     "SightWalls",
@@ -200,6 +201,23 @@ def _cast_edges(
 
 
 @dataclass(frozen=True, eq=False)
+class EdgeTerms:
+    """The per-edge terms ``cast_ring`` needs, computed once for a fixed set of edges
+    (an arena's walls) instead of at every sweep: direction D = B - A and length |D|."""
+
+    dx: FloatArray
+    dy: FloatArray
+    length: FloatArray
+
+    @classmethod
+    def of(cls, edge_a: FloatArray, edge_b: FloatArray) -> EdgeTerms:
+        """The terms of the edges ``edge_a[e] -> edge_b[e]``."""
+        dx = edge_b[:, 0] - edge_a[:, 0]
+        dy = edge_b[:, 1] - edge_a[:, 1]
+        return cls(dx, dy, np.sqrt(dx * dx + dy * dy))
+
+
+@dataclass(frozen=True, eq=False)
 class RayRing:
     """Fixed ray offsets (radians from the heading), sorted once for ``cast_ring``."""
 
@@ -226,6 +244,7 @@ def cast_ring(
     circles: FloatArray,
     circle_radius: float,
     max_range: float,
+    terms: EdgeTerms | None = None,
 ) -> FloatArray:
     """``cast_rays`` for rings of rays at fixed offsets from each origin's heading.
 
@@ -235,18 +254,20 @@ def cast_ring(
     (and each body) is seen from the origin under an interval of angles, the sorted ray
     offsets inside it are found by binary search, and only those (ray, obstacle) pairs
     are solved; a ray has a handful of candidates instead of every edge in range.
+    ``terms``, if given, are ``EdgeTerms.of(edge_a, edge_b)``, kept by the caller.
     """
     r_count, k_count = origins.shape[0], ring.offsets.shape[0]
     two_pi = 2.0 * np.pi
     best = np.full(r_count * k_count, np.inf)
+    if terms is None:
+        terms = EdgeTerms.of(edge_a, edge_b)
+    dx, dy = terms.dx, terms.dy
     # Edges facing the origin (origin on the outer side: tnum > 0, see _cast_edges).
-    dx = edge_b[:, 0] - edge_a[:, 0]
-    dy = edge_b[:, 1] - edge_a[:, 1]
     aox = edge_a[None, :, 0] - origins[:, 0, None]
     aoy = edge_a[None, :, 1] - origins[:, 1, None]
     tnum = aoy * dx - aox * dy
     # tnum / |D| is the origin's distance to the edge's line: beyond max_range, no hit.
-    reach = max_range * np.sqrt(dx * dx + dy * dy)
+    reach = max_range * terms.length
     e_rows, e_cols = np.nonzero((tnum > 0.0) & (tnum < reach))
     e_ax = aox[e_rows, e_cols]
     e_ay = aoy[e_rows, e_cols]

@@ -17,7 +17,7 @@ from functools import cache
 import numpy as np
 from numpy.typing import NDArray
 
-from .geometry import FloatArray, RayRing, SightWalls, cast_ring
+from .geometry import EdgeTerms, FloatArray, RayRing, SightWalls, cast_ring
 
 __all__ = [
     "PIONEER_SONAR_ANGLES_DEG",
@@ -100,18 +100,20 @@ def read_sonar(
     edge_a: FloatArray,
     edge_b: FloatArray,
     rng: np.random.Generator,
+    terms: EdgeTerms | None = None,
 ) -> FloatArray:
     """Sonar readings (N, B) of the N robots at ``positions`` (N, 2), ``headings`` (N,).
 
     Walls are the solids' edges; every robot body (a circle of ``body_radius``) is also
     an obstacle for the others. No echo is NaN. Noise, when configured, is drawn from
-    ``rng`` in a fixed order (all Gaussian draws, then all miss draws).
+    ``rng`` in a fixed order (all Gaussian draws, then all miss draws). ``terms``, if
+    given, are ``EdgeTerms.of(edge_a, edge_b)``, kept by a caller that sweeps often.
     """
     n = positions.shape[0]
     beams = len(config.angles_deg)
     reach = config.max_range + body_radius
     hits = cast_ring(
-        positions, headings, config.ring(), edge_a, edge_b, positions, body_radius, reach
+        positions, headings, config.ring(), edge_a, edge_b, positions, body_radius, reach, terms
     )
     ranges = hits.reshape(n, beams, config.rays_per_beam).min(axis=2) - body_radius
     if config.noise_std > 0.0:

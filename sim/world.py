@@ -30,7 +30,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from .frames import Frame, OdometryConfig, wrap_angle
-from .geometry import FloatArray, SightWalls
+from .geometry import EdgeTerms, FloatArray, SightWalls
 from .layout import Layout, load_layout
 from .motion import MotionConfig, MotionError, MotionRequest, Plan, plan
 from .radio import Radio, RadioConfig
@@ -187,6 +187,7 @@ class World:
         self._features = self.layout.feature_positions()
         self._feature_ids = [f.id for f in self.layout.features]
         self._sight = SightWalls(self.layout.sight_a, self.layout.sight_b)
+        self._edge_terms = EdgeTerms.of(self.layout.edge_a, self.layout.edge_b)
         self._drift_on = self.config.odometry.enabled
         self._roster: _Roster | None = None  # rebuilt when robots come or go (_roster_for)
 
@@ -490,6 +491,7 @@ class World:
             self.layout.edge_a,
             self.layout.edge_b,
             self._sonar_rng,
+            self._edge_terms,
         )
         for robot, row in zip(robots, ranges.tolist(), strict=True):
             robot.sonar = [None if v != v else v for v in row]  # NaN -> no echo
