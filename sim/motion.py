@@ -62,7 +62,9 @@ class MotionRequest(NamedTuple):
         if kind == "drive" and len(value) == 3:  # the common case, checked inline
             v, w = value.get("v"), value.get("w")
             if type(v) is float and type(w) is float and math.isfinite(v + w):
-                return cls("drive", 0.0, 0.0, -1, float(v), float(w))
+                # tuple.__new__ skips the generated __new__'s Python call (once per robot
+                # and step); the fields are the same, in the declared order.
+                return tuple.__new__(cls, ("drive", 0.0, 0.0, -1, v, w))
         if kind not in _KINDS:
             raise MotionError(f"motion kind {kind!r} is not one of {sorted(_KINDS)}")
         fields = _KINDS[kind]

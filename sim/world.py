@@ -184,6 +184,11 @@ class World:
         self._robots: dict[int, _Robot] = {}
         self._positions: dict[int, tuple[float, float]] | None = None
         self._sonar_angles = [float(a) for a in self.config.sonar.mount_angles()]
+        # Settings read for every robot at every step, looked up once (the config is frozen).
+        self._sonar_on = self.config.sonar.enabled
+        self._sonar_max_range = self.config.sonar.max_range
+        self._body_radius = self.config.robot.radius
+        self._no_echoes: list[float | None] = [None] * len(self._sonar_angles)
         self._features = self.layout.feature_positions()
         self._feature_ids = [f.id for f in self.layout.features]
         self._sight = SightWalls(self.layout.sight_a, self.layout.sight_b)
@@ -543,13 +548,13 @@ class World:
         markers: list[dict[str, Any]],
     ) -> dict[str, Any]:
         sonar: dict[str, Any] | None = None
-        if self.config.sonar.enabled:
-            ranges = robot.sonar if robot.sonar is not None else [None] * len(self._sonar_angles)
+        if self._sonar_on:
+            ranges = robot.sonar if robot.sonar is not None else self._no_echoes
             sonar = {
                 "angles": list(self._sonar_angles),
                 "ranges": list(ranges),
-                "max_range": self.config.sonar.max_range,
-                "offset": self.config.robot.radius,  # ranges are from the body (PORT-5)
+                "max_range": self._sonar_max_range,
+                "offset": self._body_radius,  # ranges are from the body (PORT-5)
             }
         inbox, robot.inbox = robot.inbox, []
         status = current.status
