@@ -256,3 +256,41 @@ def test_dense_sight_test_matches_the_exact_segment_test() -> None:
     exact = segments_blocked(p[rows.ravel()], q[cols.ravel()], layout.sight_a, layout.sight_b)
     assert np.array_equal(dense.ravel(), exact)
     assert 0.2 < exact.mean() < 0.95  # the office hides many pairs, not all
+
+
+def test_ring_sweep_with_kept_edge_terms_is_the_same_bit_for_bit() -> None:
+    from groundsim.geometry import EdgeTerms
+
+    layout = load_layout("office_11")
+    rng = np.random.default_rng(11)
+    ring = SonarConfig().ring()
+    terms = EdgeTerms.of(layout.edge_a, layout.edge_b)
+    pos = np.array([layout.sample_free_point(rng) for _ in range(16)])
+    heading = rng.uniform(-math.pi, math.pi, 16)
+    fresh = cast_ring(pos, heading, ring, layout.edge_a, layout.edge_b, pos, R, 5.2)
+    kept = cast_ring(pos, heading, ring, layout.edge_a, layout.edge_b, pos, R, 5.2, terms)
+    assert fresh.tobytes() == kept.tobytes()
+
+
+def test_fiducial_pairs_with_and_without_static_tables_agree() -> None:
+    from groundsim.geometry import SightWalls
+    from groundsim.sensors import fiducial_pairs
+
+    layout = load_layout("office_11")
+    sight = SightWalls(layout.sight_a, layout.sight_b)
+    rng = np.random.default_rng(13)
+    features = layout.feature_positions()
+    config = FiducialConfig()
+    for _ in range(5):
+        pos = np.array([layout.sample_free_point(rng) for _ in range(12)])
+        heading = rng.uniform(-math.pi, math.pi, 12)
+        goal = np.array([layout.sample_free_point(rng)])
+        targets = np.concatenate([pos, features, goal])
+        ranges = np.full(targets.shape[0], 8.0)
+        one_pass = fiducial_pairs(config, pos, heading, targets, ranges, sight)
+        static = fiducial_pairs(
+            config, pos, heading, targets, ranges, sight, sight.tables(features)
+        )
+        assert np.array_equal(one_pass, static)
+        assert np.array_equal(one_pass[:, :12], one_pass[:, :12].T)  # sight is mutual
+        assert not one_pass[np.arange(12), np.arange(12)].any()  # no robot reads itself

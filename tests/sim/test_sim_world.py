@@ -269,3 +269,51 @@ def test_frame_maps_points_both_ways(ox: float, oy: float, phi: float, x: float,
     assert frame.to_world(*frame.to_own(x, y)) == pytest.approx((x, y), abs=1e-9)
     own = frame.points_to_own(np.array([[x, y]]))[0]
     assert tuple(own) == pytest.approx(frame.to_own(x, y), abs=1e-9)
+
+
+def test_readings_follow_robots_and_goal_that_come_and_go() -> None:
+    # The world keeps its fiducial targets between steps; every change must show at once.
+    world = _world(config=WorldConfig(fiducial=FiducialConfig(robot_range=20.0, goal_range=20.0)))
+    agents = [ScriptedAgent() for _ in range(3)]
+    for i, pose in enumerate([(1.0, 1.0, 0.0), (2.0, 1.0, 0.0), (1.0, 2.0, 0.0)]):
+        world.add_robot(i, agents[i], pose)
+
+    def seen(agent: ScriptedAgent) -> tuple[list[int], bool]:
+        """The peers the robot read at its last step, and whether it read the goal."""
+        obs = agent.observations[-1]
+        goal = any(m["kind"] == "goal" for m in obs["markers"])
+        return sorted(p["id"] for p in obs["peers"]), goal
+
+    world.step()
+    assert seen(agents[0]) == ([1, 2], False)
+    world.place_goal(1.5, 1.5)  # each change on its own, with the robots unchanged
+    world.step()
+    assert seen(agents[0]) == ([1, 2], True)
+    world.goal = None  # set directly, not through clear_goal
+    world.step()
+    assert seen(agents[0]) == ([1, 2], False)
+    world.remove_robot(2)
+    world.step()
+    assert seen(agents[0]) == ([1], False)
+    world.place_robot(2, (1.0, 2.0, 0.0))
+    world.step()
+    assert seen(agents[0]) == ([1, 2], False) and seen(agents[2]) == ([0, 1], False)
+
+
+def test_pose_and_command_through_chipmunk_equal_the_public_properties(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from groundsim import robot as robot_module
+
+    assert robot_module._CP is not None, "this pymunk offers the C functions"
+    body = robot_module.RobotBody(RobotConfig())
+    body.place(1.25, -0.5, 0.3)
+    body.command(0.4, -0.7, 0.3, 0.1)
+    fast_pose = body.pose()
+    fast = (tuple(body.control.velocity), body.control.angular_velocity)
+    monkeypatch.setattr(robot_module, "_CP", None)
+    assert body.pose() == (body.body.position.x, body.body.position.y, body.body.angle)
+    assert body.pose() == fast_pose == (1.25, -0.5, 0.3)
+    body.command(0.0, 0.0, 0.0, 0.1)
+    body.command(0.4, -0.7, 0.3, 0.1)
+    assert (tuple(body.control.velocity), body.control.angular_velocity) == fast
