@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from . import kernels
+
 __all__ = [
     "EdgeTerms",
     "FloatArray",
@@ -414,6 +416,10 @@ class SightWalls:
         side_q, qa, qb = q_tables
         p32 = np.asarray(p, dtype=np.float32)
         q32 = np.asarray(q, dtype=np.float32)
+        if kernels.COMPILED:  # the same test, compiled (groundsim.kernels)
+            out = np.empty((p.shape[0], q.shape[0]), dtype=bool)
+            kernels.compiled_sight_blocked(side_p, pa, pb, side_q, qa, qb, p32, q32, out)
+            return out
         # q x p for every pair; then (q - p) x (a - p) = q x a - p x a - q x p.
         qxp = q32[None, :, 0] * p32[:, None, 1] - q32[None, :, 1] * p32[:, None, 0]
         # Blocks are (W, P, Q), walls outermost, so the final "any wall" is a fast
