@@ -31,6 +31,7 @@ _MOTION_KEYS = frozenset(("status",))
 _MARKER_KINDS = frozenset(("feature", "goal"))
 _STATUSES = frozenset(("idle", "moving", "arrived", "blocked"))
 _ID_MAX = 2**31 - 1
+_INF = math.inf
 
 
 class ObservationError(ValueError):
@@ -57,66 +58,102 @@ def looks_valid(obs: Any, last_t: float | None = None) -> bool:
     does not accept is handed to `_explain`, which accepts every valid observation
     (integers for numbers included) and names the first fault of the rest. Only its
     soundness matters for correctness: True must mean valid (a test holds it to that).
+
+    For the same reason it is written for speed (`_quick_test` says how); a missing
+    field raises KeyError there, which is a fault like any other.
     """
-    if type(obs) is not dict or obs.keys() != _KEYS:
+    try:
+        return _quick_test(obs, last_t)
+    except KeyError:
         return False
-    t = obs["t"]
+
+
+def _quick_test(obs: Any, last_t: float | None) -> bool:
+    """The body of `looks_valid`. Two shortcuts, each several times quicker than the
+    plain test it replaces (the test was a tenth of a robot's step):
+
+    - a dict has exactly the fields F when it has len(F) fields and each of F is looked
+      up without a KeyError (comparing ``d.keys()`` with a set goes over the dict in a
+      slower, generic way);
+    - floats ``a, b, ...`` are all finite exactly when ``a - a + b - b + ... == 0.0``,
+      since ``v - v`` is 0.0 for a finite float and NaN for a NaN or an infinity, and
+      NaN spreads through the sum; inline, this saves a call of `_finite` per number.
+    """
+    if type(obs) is not dict or len(obs) != len(_KEYS):
+        return False
+    t, pose, peers, markers = obs["t"], obs["pose"], obs["peers"], obs["markers"]
+    sonar, messages, motion = obs["sonar"], obs["messages"], obs["motion"]
     if not (_finite(t) and t >= 0.0 and (last_t is None or t >= last_t)):
         return False
-    pose = obs["pose"]
-    if type(pose) is not dict or pose.keys() != _POSE_KEYS:
+    if type(pose) is not dict or len(pose) != 3:
         return False
-    if not (_finite(pose["x"]) and _finite(pose["y"]) and _finite(pose["theta"])):
+    x, y, theta = pose["x"], pose["y"], pose["theta"]
+    if not (
+        type(x) is float
+        and type(y) is float
+        and type(theta) is float
+        and x - x + y - y + theta - theta == 0.0
+    ):
         return False
-    peers = obs["peers"]
     if type(peers) is not list:
         return False
     for p in peers:
-        if type(p) is not dict or p.keys() != _PEER_KEYS:
+        if type(p) is not dict or len(p) != 3:
             return False
-        pid = p["id"]
-        if not (type(pid) is int and 0 <= pid <= _ID_MAX and _finite(p["x"]) and _finite(p["y"])):
+        pid, x, y = p["id"], p["x"], p["y"]
+        if not (
+            type(pid) is int
+            and 0 <= pid <= _ID_MAX
+            and type(x) is float
+            and type(y) is float
+            and x - x + y - y == 0.0
+        ):
             return False
-    markers = obs["markers"]
     if type(markers) is not list:
         return False
     for m in markers:
-        if type(m) is not dict or m.keys() != _MARKER_KEYS:
+        if type(m) is not dict or len(m) != 4:
             return False
-        mid, kind = m["id"], m["kind"]
-        if not (type(mid) is int and mid >= 0 and type(kind) is str and kind in _MARKER_KINDS):
+        mid, kind, x, y = m["id"], m["kind"], m["x"], m["y"]
+        if not (
+            type(mid) is int
+            and mid >= 0
+            and type(kind) is str
+            and kind in _MARKER_KINDS
+            and type(x) is float
+            and type(y) is float
+            and x - x + y - y == 0.0
+        ):
             return False
-        if not (_finite(m["x"]) and _finite(m["y"])):
-            return False
-    sonar = obs["sonar"]
     if sonar is not None and not _sonar_looks_valid(sonar):
         return False
-    messages = obs["messages"]
     if type(messages) is not list:
         return False
     for item in messages:
         if type(item) is not dict and type(item) is not str:
             return False
-    motion = obs["motion"]
-    if type(motion) is not dict or motion.keys() != _MOTION_KEYS:
+    if type(motion) is not dict or len(motion) != 1:
         return False
     status = motion["status"]
     return type(status) is str and status in _STATUSES
 
 
 def _sonar_looks_valid(sonar: Any) -> bool:
-    if type(sonar) is not dict or sonar.keys() != _SONAR_KEYS:
+    """The sonar part of `_quick_test` (which catches the KeyError of a missing field)."""
+    if type(sonar) is not dict or len(sonar) != 4:
         return False
     angles, ranges = sonar["angles"], sonar["ranges"]
+    max_range, offset = sonar["max_range"], sonar["offset"]
     if type(angles) is not list or type(ranges) is not list or len(angles) != len(ranges):
         return False
+    # the two lists hold most of the numbers of an observation: one pass over each,
+    # with the tests inline; a range lies in [0, inf) unless it is None
     for a in angles:
-        if not _finite(a):
+        if not (type(a) is float and a - a == 0.0):
             return False
     for r in ranges:
-        if r is not None and not (_finite(r) and r >= 0.0):
+        if not (type(r) is float and 0.0 <= r < _INF) and r is not None:
             return False
-    max_range, offset = sonar["max_range"], sonar["offset"]
     return _finite(max_range) and max_range > 0.0 and _finite(offset) and offset >= 0.0
 
 

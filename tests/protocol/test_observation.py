@@ -172,6 +172,46 @@ def test_the_quick_test_accepts_only_what_the_full_check_accepts(obs: dict[str, 
         _explain(obs, None)  # raises when the quick test was wrong
 
 
+def _objects(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    """The path of every object (dict) inside `node`, `node` itself included."""
+    out = [prefix] if isinstance(node, dict) else []
+    items = node.items() if isinstance(node, dict) else enumerate(node)
+    for key, value in items:
+        if isinstance(value, dict | list):
+            out.extend(_objects(value, (*prefix, key)))
+    return out
+
+
+# message items are any objects here: the agent checks each one itself (PORT-6)
+@pytest.mark.parametrize(
+    "path", [p for p in _objects(full_observation()) if p[:1] != ("messages",)]
+)
+def test_the_quick_test_refuses_an_object_with_a_field_missing_renamed_or_added(
+    path: tuple[Any, ...],
+) -> None:
+    # the quick test knows an object's fields by their number and by looking each up
+    for key in list(_node(full_observation(), path)):
+        for change in ("drop", "rename"):
+            obs = full_observation()
+            node = _node(obs, path)
+            value = node.pop(key)
+            if change == "rename":
+                node[key + "_"] = value
+            assert not looks_valid(obs), (path, key, change)
+            with pytest.raises(ObservationError):
+                check_observation(obs)
+    obs = full_observation()
+    _node(obs, path)["extra"] = 1.0
+    assert not looks_valid(obs)
+
+
+def _node(obs: dict[str, Any], path: tuple[Any, ...]) -> Any:
+    node: Any = obs
+    for key in path:
+        node = node[key]
+    return node
+
+
 def test_time_going_back_is_refused() -> None:
     with pytest.raises(ObservationError, match=re.escape("t went back from 2.0 to 1.5")):
         check_observation(minimal_observation(1.5), last_t=2.0)
