@@ -171,39 +171,41 @@ class RobotAgent:
                 return  # still where it last listened: the same echoes again
         self._mapped_from = self._pose
         offset = float(sonar.get("offset", 0.0))
-        near = self._maybe_peer_echoes(sonar["angles"], sonar["ranges"], offset)
-        angles, ranges = [], []
-        for a, r, maybe in zip(sonar["angles"], sonar["ranges"], near, strict=True):
-            if r is not None and maybe:
-                reach = offset + r
-                ex, ey = x + reach * math.cos(theta + a), y + reach * math.sin(theta + a)
-                if any(
-                    math.dist((ex, ey), p) <= self.config.peer_echo_radius
-                    for p in self._peers.values()
-                ):
-                    continue  # the echo of another robot is not part of the map
-            angles.append(a)
-            ranges.append(r)
+        angles, ranges = self._without_peer_echoes(sonar["angles"], sonar["ranges"], offset)
         self.grid.update_sonar(self._pose, angles, ranges, float(sonar["max_range"]), offset=offset)
         self.grid.mark_free_disk(x, y, self.config.robot_radius)
 
-    def _maybe_peer_echoes(
+    def _without_peer_echoes(
         self, angles: list[float], ranges: list[float | None], offset: float
-    ) -> list[bool]:
-        """For each transducer, whether its echo may lie within peer_echo_radius of a
-        perceived robot: all echo-to-robot distances at once, with a micrometre to spare
-        for numpy's rounding, so that `_map` decides exactly (math.dist) only the few
-        echoes this flags, with the same outcome as deciding every one."""
+    ) -> tuple[list[float], list[float | None]]:
+        """The sonar reading less every echo within peer_echo_radius of a perceived robot:
+        the echo of another robot is not part of the map.
+
+        An echo further than the radius from a robot along either axis is further than
+        the radius from it, so only the robots within that box (with a micrometre to
+        spare for the rounding of math.dist) are measured; the box test is what makes
+        this cheap, since most echoes have no robot near them."""
         if not self._peers:
-            return [False] * len(angles)
+            return angles, ranges
         x, y, theta = self._pose
-        reach = offset + np.array([-1e9 if r is None else r for r in ranges])
-        heading = theta + np.array(angles, dtype=np.float64)
-        ex, ey = x + reach * np.cos(heading), y + reach * np.sin(heading)
-        peers = np.array(list(self._peers.values()))
-        d = np.hypot(ex[:, None] - peers[None, :, 0], ey[:, None] - peers[None, :, 1])
-        near: list[bool] = (d.min(axis=1) <= self.config.peer_echo_radius + 1e-6).tolist()
-        return near
+        radius = self.config.peer_echo_radius
+        box = radius + 1e-6
+        peers = list(self._peers.values())
+        kept_angles, kept_ranges = [], []
+        for a, r in zip(angles, ranges, strict=True):
+            if r is not None:
+                reach = offset + r
+                ex, ey = x + reach * math.cos(theta + a), y + reach * math.sin(theta + a)
+                if any(
+                    abs(ex - px) <= box
+                    and abs(ey - py) <= box
+                    and math.dist((ex, ey), (px, py)) <= radius
+                    for px, py in peers
+                ):
+                    continue
+            kept_angles.append(a)
+            kept_ranges.append(r)
+        return kept_angles, kept_ranges
 
     def _see_markers(self, markers: list[Mapping[str, Any]], now: float) -> None:
         """Make this step's groundings by the strategy, then handle a goal seen."""

@@ -106,6 +106,55 @@ def test_echoes_of_mapped_walls_are_left_to_the_planner() -> None:
     assert robot._unmapped_echoes(sonar)[3] == 0.2
 
 
+def test_echoes_of_peers_are_left_out_exactly_as_by_measuring_every_one() -> None:
+    # the box test in front of math.dist must change no outcome, also for echoes that
+    # lie right at peer_echo_radius from a robot
+    robot = RobotAgent(1, np.random.default_rng(0))
+    radius = robot.config.peer_echo_radius
+    rng = np.random.default_rng(3)
+    angles = [math.radians(a) for a in range(-180, 180, 15)]
+    left_out = 0
+    for _ in range(300):
+        x, y, theta = (float(v) for v in rng.uniform(-2.0, 2.0, size=3))
+        robot._pose = (x, y, theta)
+        ranges: list[float | None] = [
+            None if rng.random() < 0.2 else float(rng.uniform(0.0, 3.0)) for _ in angles
+        ]
+        peers = {}
+        for pid in range(int(rng.integers(0, 4))):
+            k = int(rng.integers(len(angles)))  # a robot on or right by some echo's circle
+            r = ranges[k] if ranges[k] is not None else 1.0
+            ex = x + (0.2 + r) * math.cos(theta + angles[k])
+            ey = y + (0.2 + r) * math.sin(theta + angles[k])
+            bearing = float(rng.uniform(-math.pi, math.pi))
+            spread = float(rng.choice([0.0, 1e-12, -1e-12, 0.01, -0.01]))
+            peers[pid + 2] = (
+                ex + (radius + spread) * math.cos(bearing),
+                ey + (radius + spread) * math.sin(bearing),
+            )
+        robot._peers = peers
+        kept = [
+            (a, r)
+            for a, r in zip(angles, ranges, strict=True)
+            if r is None
+            or not any(
+                math.dist(
+                    (
+                        x + (0.2 + r) * math.cos(theta + a),
+                        y + (0.2 + r) * math.sin(theta + a),
+                    ),
+                    p,
+                )
+                <= radius
+                for p in peers.values()
+            )
+        ]
+        got_angles, got_ranges = robot._without_peer_echoes(angles, ranges, 0.2)
+        assert list(zip(got_angles, got_ranges, strict=True)) == kept
+        left_out += len(angles) - len(kept)
+    assert left_out > 100  # the case at hand was met often
+
+
 def test_the_finder_always_tells_and_with_tell_radius_only_near_the_goal() -> None:
     """GR-1: by default (the paper's rule) the finder broadcasts its grounding nearest
     the goal wherever it lies; with `tell_radius` set, an indexical reference only when
