@@ -20,6 +20,7 @@ same agent can drive a real robot through the port.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import Counter
 from collections.abc import Mapping
@@ -351,14 +352,18 @@ class RobotAgent:
         x, y, theta = self._pose
         offset = float(sonar.get("offset", 0.0))
         reach_limit = avoid_reach(self.config.avoid_distance)
-        out: list[float | None] = []
-        for a, r in zip(sonar["angles"], sonar["ranges"], strict=True):
-            if r is not None and r < reach_limit and abs(a) <= UNMAPPED_CHECK_BEARING:
+        angles, ranges = sonar["angles"], sonar["ranges"]
+        if len(angles) != len(ranges):
+            raise ValueError(f"{len(angles)} sonar angles but {len(ranges)} ranges")
+        out: list[float | None] = list(ranges)
+        for k in _checked_transducers(tuple(angles)):
+            r = ranges[k]
+            if r is not None and r < reach_limit:
                 reach = offset + r
+                a = angles[k]
                 ex, ey = x + reach * math.cos(theta + a), y + reach * math.sin(theta + a)
                 if self.grid.occupied_near(ex, ey):
-                    r = None
-            out.append(r)
+                    out[k] = None
         return out
 
     def _protocol_command(self, request: MotionRequest, now: float) -> tuple[float, float] | None:
@@ -575,6 +580,14 @@ class RobotAgent:
             self._blocked_since = None
             self.follower.clear()
             self._explore_target = None
+
+
+@functools.lru_cache(maxsize=32)
+def _checked_transducers(angles: tuple[float, ...]) -> tuple[int, ...]:
+    """The transducers `_unmapped_echoes` checks against the map: those aimed within
+    UNMAPPED_CHECK_BEARING of ahead. A robot's ring is the same at every step, so they
+    are found once per ring rather than looked at one by one at every step."""
+    return tuple(k for k, a in enumerate(angles) if abs(a) <= UNMAPPED_CHECK_BEARING)
 
 
 def make_robot_agent(

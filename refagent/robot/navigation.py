@@ -63,18 +63,18 @@ def avoid(
     v, w = command
     if v <= 0.0 or not angles:
         return command
+    if len(ranges) != len(angles):
+        raise ValueError(f"{len(angles)} sonar angles but {len(ranges)} ranges")
     ahead = left = right = math.inf
-    for a, r in zip(angles, ranges, strict=True):
+    for k, is_ahead, is_left in _bow_transducers(tuple(angles)):
+        r = ranges[k]
         if r is None:
             continue
-        off = abs(a) if -math.pi < a <= math.pi else abs(wrap(a))  # mounting angles: in range
-        if off <= _AHEAD:
+        if is_ahead:
             ahead = min(ahead, r)
-        elif off <= _BOW:
-            r = r / SIDE_SHARE  # as near as an echo ahead this much closer
         else:
-            continue
-        if a >= 0:
+            r = r / SIDE_SHARE  # as near as an echo ahead this much closer
+        if is_left:
             left = min(left, r)
         else:
             right = min(right, r)
@@ -84,6 +84,19 @@ def avoid(
     if ahead < avoid_reach(distance):
         v *= (ahead - distance) / distance
     return (v, w)
+
+
+@functools.lru_cache(maxsize=32)
+def _bow_transducers(angles: tuple[float, ...]) -> tuple[tuple[int, bool, bool], ...]:
+    """The transducers `avoid` listens to, in ring order: (index, aimed ahead (else off
+    the bow), aimed to the left). A robot's ring is the same at every step, so this is
+    worked out once per ring rather than for every transducer at every step."""
+    out = []
+    for k, a in enumerate(angles):
+        off = abs(a) if -math.pi < a <= math.pi else abs(wrap(a))  # mounting angles: in range
+        if off <= _BOW:
+            out.append((k, off <= _AHEAD, a >= 0))
+    return tuple(out)
 
 
 def avoid_reach(distance: float) -> float:
