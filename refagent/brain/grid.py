@@ -157,6 +157,34 @@ def _finite(name: str, value: float) -> float:
     return v
 
 
+def _reading_arrays(
+    angles: Sequence[float], ranges: Sequence[float | None]
+) -> tuple[FloatArray, FloatArray]:
+    """A sonar reading as float arrays, ``None`` (no echo) as infinity; ValueError for an
+    angle that is not finite or a range that is negative or NaN. Converted by numpy in
+    one go, which for numbers gives the values float() gives; only a reading that fails
+    the checks is gone over item by item, for the error to name the item."""
+    try:
+        ang = np.array(angles, dtype=np.float64)
+        rng = np.array([math.inf if v is None else v for v in ranges], dtype=np.float64)
+    except (TypeError, ValueError):
+        pass
+    else:
+        if ang.ndim == rng.ndim == 1 and np.isfinite(ang).all() and (rng >= 0.0).all():
+            return ang, rng  # (a NaN range fails ``>= 0.0`` too)
+    ang = np.array([_finite("sonar angle", a) for a in angles], dtype=np.float64)
+    rng = np.empty(len(ranges), dtype=np.float64)
+    for k, value in enumerate(ranges):
+        if value is None:
+            rng[k] = np.inf
+            continue
+        v = float(value)
+        if math.isnan(v) or v < 0:
+            raise ValueError(f"sonar range {k} must be >= 0 or None, got {value!r}")
+        rng[k] = v
+    return ang, rng
+
+
 class OccupancyGrid:
     """A growing log-odds occupancy grid in the robot's own frame (see the module docstring).
 
@@ -347,16 +375,7 @@ class OccupancyGrid:
             raise ValueError(f"offset must be >= 0, got {offset!r}")
         if len(angles) == 0:
             return
-        ang = np.array([_finite("sonar angle", a) for a in angles], dtype=np.float64)
-        rng = np.empty(len(ranges), dtype=np.float64)
-        for k, value in enumerate(ranges):
-            if value is None:
-                rng[k] = np.inf
-                continue
-            v = float(value)
-            if math.isnan(v) or v < 0:
-                raise ValueError(f"sonar range {k} must be >= 0 or None, got {value!r}")
-            rng[k] = v
+        ang, rng = _reading_arrays(angles, ranges)
         if self.config.quantized_beams:
             self._fuse_templates(x, y, theta, ang, rng, max_r, width, mount)
         else:

@@ -326,3 +326,28 @@ def test_beam_width_per_reading() -> None:
     assert narrow.state_at(1.0, 0.0) == CellState.FREE
     with pytest.raises(ValueError, match="beam_width"):
         narrow.update_sonar((0.0, 0.0, 0.0), [0.0], [2.0], 5.0, beam_width=0.0)
+
+
+def test_a_reading_converts_as_float_does_and_bad_items_are_named() -> None:
+    from refagent.brain.grid import _reading_arrays
+
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        n = int(rng.integers(1, 20))
+        angles = [float(a) if rng.random() < 0.8 else int(a) for a in rng.uniform(-4, 4, n)]
+        ranges = [
+            None if rng.random() < 0.2 else (float(r) if rng.random() < 0.8 else int(r))
+            for r in rng.uniform(0, 6, n)
+        ]
+        ang, rng_ = _reading_arrays(angles, ranges)
+        assert ang.tolist() == [float(a) for a in angles]
+        assert rng_.tolist() == [math.inf if r is None else float(r) for r in ranges]
+    for bad_angles, bad_ranges, words in (
+        ([0.0, math.nan], [1.0, 1.0], "sonar angle must be a finite number"),
+        ([0.0, 1.0], [1.0, -0.5], "sonar range 1 must be >= 0 or None"),
+        ([0.0, 1.0], [math.nan, 1.0], "sonar range 0 must be >= 0 or None"),
+    ):
+        with pytest.raises(ValueError, match=words):
+            _reading_arrays(bad_angles, bad_ranges)
+    with pytest.raises(TypeError):
+        _reading_arrays([0.0, None], [1.0, 1.0])  # type: ignore[list-item]
