@@ -42,7 +42,22 @@ __all__ = ["main", "profile_stack", "run_stack_bench", "stack_digest"]
 TARGET_REAL_TIME_FACTOR = 100.0
 
 
-class _Timed:
+class _Wrapper:
+    """An agent's stand-in on the port: the hooks pass through; subclasses watch steps."""
+
+    def __init__(self, agent: Any) -> None:
+        self.agent = agent
+
+    def step(self, obs: dict[str, Any]) -> dict[str, Any]:
+        action: dict[str, Any] = self.agent.step(obs)
+        return action
+
+    def hook(self, request: dict[str, Any]) -> dict[str, Any]:
+        result: dict[str, Any] = self.agent.hook(request)
+        return result
+
+
+class _Timed(_Wrapper):
     """Wraps an agent to add up the time its steps take, by the wall clock: reading the
     process's CPU clock is a system call of several microseconds here (about 3 % of a
     run at 192000 reads), while the wall clock costs a tenth of one. The agents' CPU
@@ -50,7 +65,7 @@ class _Timed:
     busy machine's other load leaves unbiased, since it interrupts all parts alike."""
 
     def __init__(self, agent: Any, clock: list[float]) -> None:
-        self.agent = agent
+        super().__init__(agent)
         self.clock = clock
 
     def step(self, obs: dict[str, Any]) -> dict[str, Any]:
@@ -58,10 +73,6 @@ class _Timed:
         action: dict[str, Any] = self.agent.step(obs)
         self.clock[0] += time.perf_counter() - start
         return action
-
-    def hook(self, request: dict[str, Any]) -> dict[str, Any]:
-        result: dict[str, Any] = self.agent.hook(request)
-        return result
 
 
 def run_stack_bench(
@@ -108,21 +119,17 @@ def profile_stack(
     return pstats.Stats(profiler, stream=io.StringIO())
 
 
-class _Recorded:
+class _Recorded(_Wrapper):
     """Wraps an agent and folds every observation and action into a digest."""
 
     def __init__(self, agent: Any, digest: Any) -> None:
-        self.agent = agent
+        super().__init__(agent)
         self.digest = digest
 
     def step(self, obs: dict[str, Any]) -> dict[str, Any]:
         action: dict[str, Any] = self.agent.step(obs)
         self.digest.update(json.dumps([obs, action], sort_keys=True).encode())
         return action
-
-    def hook(self, request: dict[str, Any]) -> dict[str, Any]:
-        result: dict[str, Any] = self.agent.hook(request)
-        return result
 
 
 def stack_digest(
