@@ -41,7 +41,8 @@ key altogether runs with its own default and never autonomously.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from typing import Any, TypeVar
 
 import numpy as np
@@ -192,7 +193,7 @@ def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None
             raise AdapterAbort(exc, "") from exc
         checker = Checker(world, config.protocol, tolerance=config.tolerance, grace=config.grace)
         others = [a for a in ids if a != subject]
-        try:
+        with _playing(world, checker, sink, reached):
             if kind == "meeting":
                 _meeting(pick, checker, subject, others, around(meeting_range), radius)
             elif kind == "demo":
@@ -200,12 +201,6 @@ def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None
             else:
                 _goal(pick, checker, subject, low, high)
             _raise_new(checker, config, 0, sink)
-        except AdapterError as exc:
-            raise AdapterAbort(exc, world.trace.render(last=_ABORT_TRACE_LINES)) from exc
-        finally:
-            sink.exercised.update(checker.exercised)
-            reached.update(c for c, k in checker.exercised.items() if k > 0)
-            world.close()
 
     def understand(pick: _Picker, quiet: dict[str, Any], reached: set[str]) -> None:
         rng = pick.rng
@@ -222,20 +217,31 @@ def bounds_test(config: RunConfig, sink: Sink) -> Callable[[st.DataObject], None
         except AdapterError as exc:
             raise AdapterAbort(exc, "") from exc
         checker = Checker(world, config.protocol, tolerance=config.tolerance, grace=config.grace)
-        try:
+        with _playing(world, checker, sink, reached):
             if not versions:
                 versions.append(world.handle(subject).port_version)
             if versions[0] >= UNDERSTANDING_PORT_VERSION:
                 understanding_scene(pick, rng, checker, subject, sender)
                 _raise_new(checker, config, 0, sink)
-        except AdapterError as exc:
-            raise AdapterAbort(exc, world.trace.render(last=_ABORT_TRACE_LINES)) from exc
-        finally:
-            sink.exercised.update(checker.exercised)
-            reached.update(c for c, k in checker.exercised.items() if k > 0)
-            world.close()
 
     return body
+
+
+@contextmanager
+def _playing(
+    world: HarnessWorld, checker: Checker, sink: Sink, reached: set[str]
+) -> Iterator[None]:
+    """Around one scene: an adapter error aborts the run with the world's last trace
+    lines, and whatever happens the cases the scene exercised are counted and the world
+    is closed."""
+    try:
+        yield
+    except AdapterError as exc:
+        raise AdapterAbort(exc, world.trace.render(last=_ABORT_TRACE_LINES)) from exc
+    finally:
+        sink.exercised.update(checker.exercised)
+        reached.update(c for c, k in checker.exercised.items() if k > 0)
+        world.close()
 
 
 def _place_peers(
